@@ -1,0 +1,41 @@
+"""Command-line interface: `packings <command>`. Subcommands register themselves here."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from packings import __version__
+from packings.config import ConfigError
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="packings",
+        description="DEM compression of frictional sphere packings and persistence analysis "
+        "of their force networks (Taghizadeh et al., Soft Matter 2024).",
+    )
+    parser.add_argument("--version", action="version", version=f"packings {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    from packings import commands
+
+    commands.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 0
+    try:
+        return int(args.func(args) or 0)
+    except (ConfigError, FileNotFoundError, KeyError, IndexError, OSError) as exc:
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        print(f"packings {args.command}: error: {msg}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,70 @@
+"""Preset validation: defaults are filled, a bad key or value is one line naming it."""
+
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+import yaml
+
+from packings.config import ConfigError, validate
+
+ROOT = Path(__file__).resolve().parents[1]
+SCHEMA = ROOT / "workflow/schemas/config.schema.yaml"
+PRESETS = [
+    ROOT / "config.yaml",
+    ROOT / "workflow/presets/smoke.yaml",
+    ROOT / "workflow/presets/paper.yaml",
+]
+
+
+@pytest.mark.parametrize("preset", PRESETS, ids=lambda p: p.name)
+def test_presets_are_valid_and_distinct(preset):
+    merged = yaml.safe_load((ROOT / "config.yaml").read_text())
+    for key, value in yaml.safe_load(preset.read_text()).items():
+        if isinstance(value, dict):
+            merged.setdefault(key, {}).update(value)
+        else:
+            merged[key] = value
+    cfg = validate(merged, SCHEMA)
+    assert cfg["preset"] == {"config.yaml": "default"}.get(preset.name, preset.stem)
+
+
+def test_defaults_filled():
+    cfg = validate({}, SCHEMA)
+    assert cfg["contact"]["gamma_n"] == 0.025
+    assert cfg["loading"]["p_z"] == 0.022
+    assert cfg["mu"][0] == 0.0
+
+
+@pytest.mark.parametrize(
+    "config, fragments",
+    [
+        ({"laoding": {}}, ["unknown key 'laoding'", "allowed:", "loading"]),
+        ({"loading": {"strain_rate": -1}}, ["'loading.strain_rate'", "-1", "> 0"]),
+        ({"loading": {"strain_rat": 1e-5}}, ["'strain_rat'", "under 'loading'"]),
+        ({"mu": [0.1, -0.5]}, ["'mu.1'", "-0.5", ">= 0"]),
+        ({"mu": ["big"]}, ["'mu.0'", "'big'", "number"]),
+        ({"topology": {"complex": "cubical"}}, ["'topology.complex'", "flag", "graph"]),
+    ],
+)
+def test_bad_config_is_one_line_naming_the_key(config, fragments):
+    with pytest.raises(ConfigError) as info:
+        validate(config, SCHEMA)
+    msg = str(info.value)
+    assert "\n" not in msg
+    for frag in fragments:
+        assert frag in msg, msg
+
+
+@pytest.mark.skipif(shutil.which("snakemake") is None, reason="snakemake not on PATH")
+def test_snakemake_refuses_bad_preset(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("preset: bad\nzoom: {frames: 1}\n")
+    proc = subprocess.run(
+        ["snakemake", "-n", "--configfile", str(bad)], cwd=ROOT, capture_output=True, text=True
+    )
+    assert proc.returncode != 0
+    output = proc.stdout + proc.stderr
+    lines = [ln for ln in output.splitlines() if "zoom.frames" in ln]
+    assert lines and ">= 2" in lines[0], output
