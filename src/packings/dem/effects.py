@@ -1,0 +1,252 @@
+"""Contact and body effects: one small unit per physical term, chosen by name per slot.
+
+Each effect is a pure Numba function plus a declaration of where its call goes in the generated
+kernel (its *hook*), which scene parameters it reads and which state it needs ("history": a
+tangential spring per contact; "rotation": angular velocities and torques). The kernel generator
+(`packings.dem.kernels`) emits calls only for the effects of a scene, so an absent effect costs
+no instruction and no memory. A slot left empty is the explicit model "none".
+
+Adding an effect (rolling resistance, gravity, ...) is a new function here plus one entry in
+`REGISTRY`; the kernel template is not edited.
+
+Sign conventions inside the pair loop: the unit normal n points from j to i, delta > 0 is the
+overlap, delta_dot = -(v_rel . n) its rate (positive while approaching), v_t the tangential
+relative velocity of the contact point, and forces are those acting on particle i.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numba as nb
+
+
+# --- normal slot -------------------------------------------------------------------------------
+@nb.njit(inline="always")
+def normal_hooke(delta, kn):
+    """Linear elastic spring: k_n delta."""
+    return kn * delta
+
+
+# --- normal damping slot -----------------------------------------------------------------------
+@nb.njit(inline="always")
+def normal_viscous(delta_dot, gamma_n):
+    """Linear dashpot gamma_n d(delta)/dt. Not clipped: the attractive part during unloading is
+    kept, as in the analytic linear spring-dashpot whose r and t_c the paper quotes."""
+    return gamma_n * delta_dot
+
+
+# --- tangential trial-force slots ---------------------------------------------------------------
+@nb.njit(inline="always")
+def tangential_spring(sx, sy, sz, kt):
+    """Elastic tangential spring on the stored displacement s: -k_t s."""
+    return -kt * sx, -kt * sy, -kt * sz
+
+
+@nb.njit(inline="always")
+def tangential_viscous(vtx, vty, vtz, gamma_t):
+    """Tangential dashpot on the tangential contact-point velocity: -gamma_t v_t."""
+    return -gamma_t * vtx, -gamma_t * vty, -gamma_t * vtz
+
+
+# --- Coulomb limit (closes the tangential slots) ------------------------------------------------
+@nb.njit(inline="always")
+def coulomb_limit(ftx, fty, ftz, fdx, fdy, fdz, fn, mu, kt):
+    """Coulomb criterion with mu_s = mu_d = mu (Luding, Granular Matter 2008).
+
+    (ft) is the trial tangential force, (fd) its viscous part. Returns the limited force, the
+    spring displacement consistent with it when sliding (s = -(f - f_d)/k_t), and a sliding flag.
+    """
+    limit = mu * fn if fn > 0.0 else 0.0
+    mag = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
+    if mag <= limit:
+        return ftx, fty, ftz, False, 0.0, 0.0, 0.0
+    if mag > 0.0:
+        scale = limit / mag
+    else:
+        scale = 0.0
+    gx, gy, gz = ftx * scale, fty * scale, ftz * scale
+    inv_kt = 1.0 / kt
+    return gx, gy, gz, True, -(gx - fdx) * inv_kt, -(gy - fdy) * inv_kt, -(gz - fdz) * inv_kt
+
+
+# --- particle (body) slots ----------------------------------------------------------------------
+@nb.njit(inline="always")
+def background_drag(vx, vy, vz, gamma_b):
+    """Drag -gamma_b v on the non-affine velocity (a background medium)."""
+    return -gamma_b * vx, -gamma_b * vy, -gamma_b * vz
+
+
+@nb.njit(inline="always")
+def rotational_drag(wx, wy, wz, radius, gamma_br):
+    """Rotational drag torque -gamma_br (d/2)^2 omega (paper eqn (1) read dimensionally, see
+    README: gamma_br (d/2) omega as printed is a force)."""
+    c = -gamma_br * radius * radius
+    return c * wx, c * wy, c * wz
+
+
+@dataclass(frozen=True)
+class Effect:
+    """Declaration of one effect: where it plugs into the kernel and what it needs."""
+
+    name: str
+    slot: str
+    hook: str
+    code: tuple[str, ...]
+    params: tuple[str, ...] = ()
+    needs: frozenset[str] = field(default_factory=frozenset)
+    functions: tuple[str, ...] = ()
+    doc: str = ""
+
+
+# Hooks of the generated kernel (see kernels.py):
+#   pair_normal      adds to the scalar `fn`                  (inputs: delta, delta_dot)
+#   pair_tangential  adds to the trial force (ftx, fty, ftz)  (inputs: sx, sy, sz, vtx, vty, vtz)
+#                    and to its viscous part (fdx, fdy, fdz)
+#   pair_limit       limits the trial force, sets `sliding`, and the new spring (nsx, nsy, nsz)
+#   particle_force   adds to (fx, fy, fz) of particle i       (inputs: vx, vy, vz)
+#   particle_torque  adds to (tx, ty, tz) of particle i       (inputs: wx, wy, wz, radius)
+REGISTRY: dict[str, dict[str, Effect]] = {
+    "normal": {
+        "hooke": Effect(
+            "hooke", "normal", "pair_normal", ("fn += normal_hooke(delta, P_kn)",),
+            ("kn",), functions=("normal_hooke",), doc="linear spring k_n delta",
+        ),
+    },
+    "normal_damping": {
+        "none": Effect("none", "normal_damping", "pair_normal", ()),
+        "viscous": Effect(
+            "viscous", "normal_damping", "pair_normal",
+            ("fn += normal_viscous(delta_dot, P_gamma_n)",), ("gamma_n",),
+            functions=("normal_viscous",), doc="dashpot gamma_n d(delta)/dt",
+        ),
+    },
+    "tangential": {
+        "none": Effect("none", "tangential", "pair_tangential", ()),
+        "coulomb_spring": Effect(
+            "coulomb_spring", "tangential", "pair_tangential",
+            (
+                "_ax, _ay, _az = tangential_spring(sx, sy, sz, P_kt)",
+                "ftx += _ax", "fty += _ay", "ftz += _az",
+            ),
+            ("kt",), frozenset({"history", "rotation", "tangential"}),
+            functions=("tangential_spring",),
+            doc="tangential spring k_t on the elastic tangential displacement, Coulomb-limited",
+        ),
+    },
+    "tangential_damping": {
+        "none": Effect("none", "tangential_damping", "pair_tangential", ()),
+        "viscous": Effect(
+            "viscous", "tangential_damping", "pair_tangential",
+            (
+                "_bx, _by, _bz = tangential_viscous(vtx, vty, vtz, P_gamma_t)",
+                "ftx += _bx", "fty += _by", "ftz += _bz",
+                "fdx += _bx", "fdy += _by", "fdz += _bz",
+            ),
+            ("gamma_t",), frozenset({"tangential"}), functions=("tangential_viscous",),
+            doc="tangential dashpot gamma_t v_t",
+        ),
+    },
+    "friction": {
+        "none": Effect("none", "friction", "pair_limit", ()),
+        "coulomb": Effect(
+            "coulomb", "friction", "pair_limit",
+            (
+                "ftx, fty, ftz, sliding, _lx, _ly, _lz = coulomb_limit("
+                "ftx, fty, ftz, fdx, fdy, fdz, fn, P_mu, P_kt)",
+                "if sliding:",
+                "    nsx, nsy, nsz = _lx, _ly, _lz",
+            ),
+            ("mu", "kt"), frozenset({"tangential"}), functions=("coulomb_limit",),
+            doc="Coulomb limit |f_t| <= mu f_n, mu_s = mu_d = mu",
+        ),
+    },
+    "background_drag": {
+        "none": Effect("none", "background_drag", "particle_force", ()),
+        "linear": Effect(
+            "linear", "background_drag", "particle_force",
+            (
+                "_cx, _cy, _cz = background_drag(vx, vy, vz, P_gamma_b)",
+                "fx += _cx", "fy += _cy", "fz += _cz",
+            ),
+            ("gamma_b",), functions=("background_drag",), doc="drag -gamma_b v (non-affine v)",
+        ),
+    },
+    "rotational_drag": {
+        "none": Effect("none", "rotational_drag", "particle_torque", ()),
+        "linear": Effect(
+            "linear", "rotational_drag", "particle_torque",
+            (
+                "_ex, _ey, _ez = rotational_drag(wx, wy, wz, radius, P_gamma_br)",
+                "tx += _ex", "ty += _ey", "tz += _ez",
+            ),
+            ("gamma_br",), frozenset({"rotation"}), functions=("rotational_drag",),
+            doc="rotational drag -gamma_br (d/2)^2 omega",
+        ),
+    },
+}
+
+SLOTS = tuple(REGISTRY)
+
+
+def choose_effects(contact: dict, background: dict, explicit: dict | None = None) -> dict[str, str]:
+    """Derive the active effect per slot from the scene's parameters.
+
+    mu = 0 (or k_t = 0) means no tangential force, hence no spring history and no rotation;
+    a zero coefficient removes its term. `explicit` (slot -> model name) overrides, e.g. to run
+    the general kernel with a zero coefficient in tests.
+    """
+    mu = float(contact.get("mu", 0.0))
+    kt = float(contact.get("kt", 0.0))
+    tangential = mu > 0.0 and kt > 0.0
+    chosen = {
+        "normal": "hooke",
+        "normal_damping": "viscous" if contact.get("gamma_n", 0.0) > 0.0 else "none",
+        "tangential": "coulomb_spring" if tangential else "none",
+        "tangential_damping": (
+            "viscous" if tangential and contact.get("gamma_t", 0.0) > 0.0 else "none"
+        ),
+        "friction": "coulomb" if tangential else "none",
+        "background_drag": "linear" if background.get("gamma_b", 0.0) > 0.0 else "none",
+        "rotational_drag": (
+            "linear" if tangential and background.get("gamma_br", 0.0) > 0.0 else "none"
+        ),
+    }
+    if explicit:
+        for slot, model in explicit.items():
+            if slot not in REGISTRY:
+                raise ValueError(
+                    f"effects: unknown slot '{slot}' (allowed: {', '.join(SLOTS)})"
+                )
+            if model not in REGISTRY[slot]:
+                raise ValueError(
+                    f"effects: unknown model '{model}' for slot '{slot}' "
+                    f"(allowed: {', '.join(REGISTRY[slot])})"
+                )
+            chosen[slot] = model
+    return chosen
+
+
+def resolve(chosen: dict[str, str]) -> list[Effect]:
+    """The Effect objects of a choice, with consistency checks between slots."""
+    effects = [REGISTRY[slot][model] for slot, model in chosen.items()]
+    has_spring = chosen.get("tangential", "none") != "none"
+    for eff in effects:
+        if "tangential" in eff.needs and not has_spring and eff.slot != "tangential":
+            raise ValueError(
+                f"effects: '{eff.slot}: {eff.name}' needs a tangential spring "
+                "('tangential: coulomb_spring')"
+            )
+    if has_spring and chosen.get("friction", "none") == "none":
+        raise ValueError("effects: 'tangential: coulomb_spring' needs 'friction: coulomb'")
+    return effects
+
+
+def needs(effects: list[Effect]) -> frozenset[str]:
+    out: set[str] = set()
+    for eff in effects:
+        out |= eff.needs
+    if "history" in out:
+        out.add("rotation")
+    return frozenset(out)

@@ -1,0 +1,558 @@
+"""The DEM driver: state, time stepping under isotropic strain control, protocol and outputs.
+
+Kinematics. The box length follows L = L0 exp(-strain) with d(strain)/dt = strain_rate (the
+true strain rate, the same in x, y and z). Positions are remapped affinely every step and the
+stored velocities are the non-affine (peculiar) ones, so E_k = sum m v^2 / 2 is the non-affine
+kinetic energy computed directly. Contact kinematics include the affine relative velocity
+-strain_rate (x_i - x_j). Integration is velocity Verlet (second order for the elastic forces;
+the velocity-dependent forces use the half-step velocity, first order).
+
+The physics lives in the generated kernels; this module schedules them and never does I/O: it
+hands series rows and frames to a sink (see `packings.io`).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numba as nb
+import numpy as np
+
+from packings.config import ConfigError
+from packings.dem import neighbors as nbr
+from packings.dem.kernels import compile_kernels, describe
+from packings.dem.scene import Scene, sphere_mass
+
+SERIES_COLUMNS = (
+    "step", "t", "strain", "strain_rate", "stage", "L", "phi", "p", "p_contact", "p_kinetic",
+    "ek", "er", "ep_n", "ep_t", "ep", "ea", "n_contacts", "c", "c_star", "rattler_fraction",
+    "p_slide", "max_overlap",
+)
+
+
+class NumericalError(RuntimeError):
+    """The state became non-finite or unphysical; the message names particle, step, quantity."""
+
+
+@dataclass
+class State:
+    """Everything needed to continue a run bit for bit."""
+
+    x: np.ndarray
+    v: np.ndarray
+    d: np.ndarray
+    box: float
+    box0: float
+    w: np.ndarray | None = None
+    strain: float = 0.0
+    t: float = 0.0
+    step: int = 0
+    force: np.ndarray | None = None
+    torque: np.ndarray | None = None
+    pairs: np.ndarray | None = None  # (M, 2) contacts carrying a tangential spring
+    springs: np.ndarray | None = None  # (M, 3)
+    sliding: np.ndarray | None = None  # (M,)
+
+    @property
+    def n(self) -> int:
+        return self.x.shape[0]
+
+    def phi(self) -> float:
+        return float(np.sum(np.pi * self.d**3 / 6.0) / self.box**3)
+
+
+class Sink(Protocol):
+    def start(self, meta: dict, d: np.ndarray) -> None: ...
+    def series(self, row: dict) -> None: ...
+    def frame(self, frame: dict) -> None: ...
+    def close(self) -> None: ...
+
+
+@dataclass
+class MemorySink:
+    """Keeps outputs in memory (tests, small runs)."""
+
+    meta: dict = field(default_factory=dict)
+    rows: list = field(default_factory=list)
+    frames: list = field(default_factory=list)
+
+    def start(self, meta, d):
+        self.meta = dict(meta)
+        self.d = d.copy()
+
+    def series(self, row):
+        self.rows.append(dict(row))
+
+    def frame(self, frame):
+        self.frames.append({k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in frame.items()})
+
+    def close(self):
+        pass
+
+
+@nb.njit(cache=True)
+def contact_stats(x, rad, box, nstart, nj, hist, slide, kn, kt, has_hist, counts):
+    """Contacts, energies and sliding count over the list; per-particle contact counts."""
+    n = x.shape[0]
+    inv_box = 1.0 / box
+    m = 0
+    ep_n = 0.0
+    ep_t = 0.0
+    n_slide = 0
+    max_rel_overlap = 0.0
+    for i in range(n):
+        counts[i] = 0
+    for i in range(n):
+        for k in range(nstart[i], nstart[i + 1]):
+            j = nj[k]
+            dx = x[i, 0] - x[j, 0]
+            dy = x[i, 1] - x[j, 1]
+            dz = x[i, 2] - x[j, 2]
+            dx -= box * math.floor(dx * inv_box + 0.5)
+            dy -= box * math.floor(dy * inv_box + 0.5)
+            dz -= box * math.floor(dz * inv_box + 0.5)
+            rs = rad[i] + rad[j]
+            r2 = dx * dx + dy * dy + dz * dz
+            if r2 >= rs * rs:
+                continue
+            delta = rs - math.sqrt(r2)
+            m += 1
+            counts[i] += 1
+            counts[j] += 1
+            ep_n += 0.5 * kn * delta * delta
+            rel = delta / rs
+            if rel > max_rel_overlap:
+                max_rel_overlap = rel
+            if has_hist:
+                ep_t += 0.5 * kt * (hist[k, 0] ** 2 + hist[k, 1] ** 2 + hist[k, 2] ** 2)
+                if slide[k]:
+                    n_slide += 1
+    return m, ep_n, ep_t, n_slide, max_rel_overlap
+
+
+@nb.njit(cache=True)
+def contact_table(x, rad, box, nstart, nj, fpair, hist, slide, has_hist):
+    """Per-contact arrays for a frame: pairs, normal force, tangential force, branch, spring."""
+    n = x.shape[0]
+    inv_box = 1.0 / box
+    m = 0
+    for i in range(n):
+        for k in range(nstart[i], nstart[i + 1]):
+            j = nj[k]
+            dx = x[i, 0] - x[j, 0]
+            dy = x[i, 1] - x[j, 1]
+            dz = x[i, 2] - x[j, 2]
+            dx -= box * math.floor(dx * inv_box + 0.5)
+            dy -= box * math.floor(dy * inv_box + 0.5)
+            dz -= box * math.floor(dz * inv_box + 0.5)
+            rs = rad[i] + rad[j]
+            if dx * dx + dy * dy + dz * dz < rs * rs:
+                m += 1
+    pairs = np.empty((m, 2), dtype=np.int64)
+    fn = np.empty(m)
+    ft = np.zeros((m, 3))
+    branch = np.empty((m, 3))
+    spring = np.zeros((m, 3))
+    sliding = np.zeros(m, dtype=np.bool_)
+    q = 0
+    for i in range(n):
+        for k in range(nstart[i], nstart[i + 1]):
+            j = nj[k]
+            dx = x[i, 0] - x[j, 0]
+            dy = x[i, 1] - x[j, 1]
+            dz = x[i, 2] - x[j, 2]
+            dx -= box * math.floor(dx * inv_box + 0.5)
+            dy -= box * math.floor(dy * inv_box + 0.5)
+            dz -= box * math.floor(dz * inv_box + 0.5)
+            rs = rad[i] + rad[j]
+            r2 = dx * dx + dy * dy + dz * dz
+            if r2 >= rs * rs:
+                continue
+            r = math.sqrt(r2)
+            if r > 0.0:
+                nx = dx / r
+                ny = dy / r
+                nz = dz / r
+            else:
+                nx = 1.0
+                ny = 0.0
+                nz = 0.0
+            f0 = fpair[k, 0]
+            f1 = fpair[k, 1]
+            f2 = fpair[k, 2]
+            fnk = f0 * nx + f1 * ny + f2 * nz
+            pairs[q, 0] = i
+            pairs[q, 1] = j
+            fn[q] = fnk
+            if has_hist:
+                ft[q, 0] = f0 - fnk * nx
+                ft[q, 1] = f1 - fnk * ny
+                ft[q, 2] = f2 - fnk * nz
+                spring[q, 0] = hist[k, 0]
+                spring[q, 1] = hist[k, 1]
+                spring[q, 2] = hist[k, 2]
+                sliding[q] = slide[k]
+            branch[q, 0] = dx
+            branch[q, 1] = dy
+            branch[q, 2] = dz
+            q += 1
+    return pairs, fn, ft, branch, spring, sliding
+
+
+@nb.njit(cache=True)
+def load_springs(nstart, nj, pairs, springs, sliding, hist, slide):
+    """Put stored springs of contacts (i < j) into the matching list slots."""
+    missing = 0
+    for q in range(pairs.shape[0]):
+        i = pairs[q, 0]
+        j = pairs[q, 1]
+        if i > j:
+            i, j = j, i
+        found = False
+        for k in range(nstart[i], nstart[i + 1]):
+            if nj[k] == j:
+                hist[k, 0] = springs[q, 0]
+                hist[k, 1] = springs[q, 1]
+                hist[k, 2] = springs[q, 2]
+                slide[k] = sliding[q]
+                found = True
+                break
+        if not found:
+            missing += 1
+    return missing
+
+
+def _interval_steps(spec: dict | None, dt: float, rate: float, what: str) -> int | None:
+    if not spec:
+        return None
+    (kind, value), = spec.items()
+    if kind == "steps":
+        return int(value)
+    if kind == "duration":
+        return max(1, int(round(value / dt)))
+    if kind == "strain":
+        if rate == 0.0:
+            return max(1, int(round(value / dt)))  # no strain accrues: fall back to time
+        return max(1, int(round(value / (abs(rate) * dt))))
+    raise ConfigError(f"output: unknown interval '{kind}' in {what}")
+
+
+class Simulation:
+    """Time stepping of one state with one compiled effect set."""
+
+    def __init__(self, scene: Scene, state: State, threads: int | None = None,
+                 effects: dict[str, str] | None = None, parallel: bool = True):
+        self.scene = scene
+        self.effects = dict(effects or scene.effects)
+        self.kernels = compile_kernels(self.effects, parallel=parallel)
+        if threads:
+            nb.set_num_threads(min(int(threads), nb.config.NUMBA_NUM_THREADS))
+        self.state = state
+        n = state.n
+        d = np.ascontiguousarray(state.d, dtype=np.float64)
+        self.rad = 0.5 * d
+        self.d_max = float(d.max())
+        rho = scene.density
+        mass = sphere_mass(d, rho)
+        self.mass = mass
+        self.total_mass = float(mass.sum())
+        self.inv_m = 1.0 / mass
+        self.particle_volume = float(np.sum(np.pi * d**3 / 6.0))
+        self.dt, self.tc_min = scene.time_step(float(d.min()))
+        self.rotation = self.kernels.rotation
+        self.history = self.kernels.history
+        self.prm = self.kernels.pack_params(scene.params())
+        self.kn = float(scene.contact["kn"])
+        self.kt = float(scene.contact.get("kt", 0.0))
+        self.mu = float(scene.contact.get("mu", 0.0))
+        zero3 = np.zeros((0, 3))
+        if self.rotation:
+            inertia = mass * d**2 / 10.0
+            self.inv_i = 1.0 / inertia
+            self.inertia = inertia
+            if state.w is None or state.w.shape != (n, 3):
+                state.w = np.zeros((n, 3))
+            self.torque = np.zeros((n, 3)) if state.torque is None else state.torque.copy()
+        else:
+            self.inv_i = np.zeros(0)
+            self.inertia = np.zeros(0)
+            self.torque = zero3
+            if state.w is not None and np.any(state.w):
+                # rotation without torque is free spinning that feeds back into nothing
+                state.w = np.zeros((n, 3))
+        self.w = state.w if self.rotation else zero3
+        self.skin = float(scene.raw["neighbor"]["skin"])
+        self._check_box(state.box)
+        self.force = np.zeros((n, 3)) if state.force is None else state.force.copy()
+        self.virp = np.zeros(n)
+        self.disp2 = np.zeros(n)
+        self.counts = np.zeros(n, dtype=np.int64)
+        self.rebuilds = 0
+        self._build(initial=True)
+        if state.pairs is not None and self.history and len(state.pairs):
+            missing = load_springs(
+                self.nstart, self.nj, state.pairs.astype(np.int64), state.springs,
+                state.sliding.astype(np.bool_), self.hist, self.slide,
+            )
+            if missing:
+                raise NumericalError(f"restart: {missing} stored contacts are not in the list")
+        if state.force is None:
+            self._forces(0.0, 0.0)  # initial forces without changing springs or velocities
+
+    # ---------------------------------------------------------------------------------------
+    def _check_box(self, box: float) -> None:
+        if box <= 2.0 * self.d_max:
+            raise NumericalError(
+                f"box length L = {box:.6g} is not above twice the largest diameter "
+                f"({2 * self.d_max:.6g}): periodic images would touch twice"
+            )
+        self.skin_eff = min(self.skin, 0.5 * box - self.d_max - 1e-9 * box)
+
+    def _build(self, initial: bool = False) -> None:
+        st = self.state
+        nstart, nj = nbr.build_list(st.x, self.rad, st.box, self.skin_eff)
+        m = nj.shape[0]
+        if self.history:
+            hist = np.zeros((m, 3))
+            slide = np.zeros(m, dtype=np.bool_)
+            if not initial:
+                nbr.transfer_history(self.nstart, self.nj, self.hist, self.slide,
+                                     nstart, nj, hist, slide)
+            self.hist, self.slide = hist, slide
+        else:
+            self.hist = np.zeros((0, 3))
+            self.slide = np.zeros(0, dtype=np.bool_)
+        self.nstart, self.nj = nstart, nj
+        self.rstart, self.rk = nbr.reverse_index(nstart, nj, st.n)
+        self.fpair = np.zeros((m, 3))
+        self.vir = np.zeros(m)
+        if self.rotation:
+            self.tpi = np.zeros((m, 3))
+            self.tpj = np.zeros((m, 3))
+        else:
+            self.tpi = self.tpj = np.zeros((0, 3))
+        self.sref = st.x / st.box
+        self.box_ref = st.box
+        self.rebuilds += 0 if initial else 1
+
+    def _list_valid(self) -> bool:
+        st = self.state
+        moved = st.box * math.sqrt(float(self.disp2.max())) if st.n else 0.0
+        shrink = st.box / self.box_ref
+        return shrink * (self.d_max + self.skin_eff) - 2.0 * moved >= self.d_max
+
+    def _forces(self, erate: float, dt: float) -> None:
+        st = self.state
+        k = self.kernels
+        k.pair_forces(st.x, st.v, self.w, self.rad, st.box, erate, dt, self.nstart, self.nj,
+                      self.hist, self.slide, self.fpair, self.tpi, self.tpj, self.vir, self.prm)
+        k.finish_forces(st.v, self.w, self.rad, self.inv_m, self.inv_i, self.nstart, self.rstart,
+                        self.rk, self.fpair, self.tpi, self.tpj, self.vir, self.force,
+                        self.torque, self.virp, self.prm, dt)
+
+    def step(self, erate: float) -> None:
+        """One velocity-Verlet step at true strain rate `erate` (positive compresses)."""
+        st = self.state
+        dt = self.dt
+        strain = st.strain + erate * dt
+        box_new = st.box0 * math.exp(-strain)
+        scale = box_new / st.box
+        self.kernels.kick_drift(st.x, st.v, self.w, self.inv_m, self.inv_i, self.force,
+                                self.torque, dt, scale, box_new, self.sref, self.disp2)
+        st.box = box_new
+        st.strain = strain
+        st.t += dt
+        st.step += 1
+        if not self._list_valid():
+            self._check_box(st.box)
+            self._build()
+        self._forces(erate, dt)
+
+    # ---------------------------------------------------------------------------------------
+    def pressure(self) -> tuple[float, float]:
+        st = self.state
+        vol = st.box**3
+        p_contact = float(self.virp.sum()) / (3.0 * vol)
+        p_kinetic = float(np.sum(self.mass * np.einsum("ij,ij->i", st.v, st.v))) / (3.0 * vol)
+        return p_contact, p_kinetic
+
+    def observe(self, erate: float, stage: int) -> dict:
+        """Series row: energies, pressure, coordination, sliding fraction."""
+        st = self.state
+        self.check_finite()
+        m, ep_n, ep_t, n_slide, max_ov = contact_stats(
+            st.x, self.rad, st.box, self.nstart, self.nj, self.hist, self.slide, self.kn,
+            self.kt, self.history, self.counts)
+        v2 = np.einsum("ij,ij->i", st.v, st.v)
+        ek = 0.5 * float(np.sum(self.mass * v2))
+        er = 0.5 * float(np.sum(self.inertia * np.einsum("ij,ij->i", self.w, self.w))) \
+            if self.rotation else 0.0
+        vol = st.box**3
+        p_contact = float(self.virp.sum()) / (3.0 * vol)
+        p_kinetic = 2.0 * ek / (3.0 * vol)
+        n = st.n
+        rattlers = int(np.count_nonzero(self.counts < 4))
+        c = 2.0 * m / n
+        phi_r = rattlers / n
+        if m == 0:
+            p_slide = 0.0
+        elif not self.history:
+            p_slide = 1.0  # mu = 0: every contact is at its (zero) Coulomb limit
+        else:
+            p_slide = n_slide / m
+        return {
+            "step": st.step, "t": st.t, "strain": st.strain, "strain_rate": erate,
+            "stage": stage, "L": st.box, "phi": self.particle_volume / vol,
+            "p": p_contact + p_kinetic, "p_contact": p_contact, "p_kinetic": p_kinetic,
+            "ek": ek, "er": er, "ep_n": ep_n, "ep_t": ep_t, "ep": ep_n + ep_t,
+            "ea": 0.5 * self.total_mass * (erate * st.box / 2.0) ** 2,
+            "n_contacts": m, "c": c, "c_star": c / (1.0 - phi_r) if phi_r < 1.0 else 0.0,
+            "rattler_fraction": phi_r, "p_slide": p_slide, "max_overlap": max_ov,
+        }
+
+    def check_finite(self) -> None:
+        st = self.state
+        for name, arr in (("position", st.x), ("velocity", st.v), ("force", self.force),
+                          ("angular velocity", self.w)):
+            if arr.size and not np.isfinite(arr).all():
+                bad = np.argwhere(~np.isfinite(arr))[0]
+                raise NumericalError(
+                    f"non-finite {name} of particle {int(bad[0])} at step {st.step} "
+                    f"(t = {st.t:.6g}); check the time step and the initial overlaps"
+                )
+        if self.fpair.size:
+            vmax = float(np.abs(st.v).max()) if st.n else 0.0
+            if vmax * self.dt > 0.1 * self.d_max:
+                i = int(np.abs(st.v).max(axis=1).argmax())
+                raise NumericalError(
+                    f"velocity of particle {i} moves it {vmax * self.dt:.3g} per step at step "
+                    f"{st.step}: the run is blowing up (huge overlaps or too large a time step)"
+                )
+
+    def frame(self, stage: int, reason: str) -> dict:
+        st = self.state
+        pairs, fn, ft, branch, spring, sliding = contact_table(
+            st.x, self.rad, st.box, self.nstart, self.nj, self.fpair, self.hist, self.slide,
+            self.history)
+        w = self.w if self.rotation else np.zeros((st.n, 3))
+        torque = self.torque if self.rotation else np.zeros((st.n, 3))
+        return {
+            "step": st.step, "t": st.t, "strain": st.strain, "L": st.box, "L0": st.box0,
+            "stage": stage, "reason": reason, "phi": self.particle_volume / st.box**3,
+            "x": st.x, "v": st.v, "omega": w, "force": self.force, "torque": torque,
+            "pairs": pairs, "fn": fn, "ft": ft, "branch": branch, "spring": spring,
+            "sliding": sliding,
+        }
+
+    def export_state(self) -> State:
+        st = self.state
+        fr = self.frame(-1, "export")
+        return State(x=st.x.copy(), v=st.v.copy(), d=st.d.copy(), box=st.box, box0=st.box0,
+                     w=fr["omega"].copy(), strain=st.strain, t=st.t, step=st.step,
+                     force=self.force.copy(), torque=fr["torque"].copy(),
+                     pairs=fr["pairs"], springs=fr["spring"], sliding=fr["sliding"])
+
+
+@dataclass
+class Progress:
+    """Progress lines on stderr every `every_s` seconds: phi, p, steps/s, ETA."""
+
+    every_s: float = 10.0
+    stream: object = None
+    enabled: bool = True
+
+    def __post_init__(self):
+        self.stream = self.stream or sys.stderr
+        self.t0 = time.perf_counter()
+        self.last = self.t0
+        self.step0 = 0
+
+    def begin(self, step: int):
+        self.t0 = self.last = time.perf_counter()
+        self.step0 = step
+
+    def maybe(self, sim: Simulation, stage: int, frac: float | None, force: bool = False):
+        now = time.perf_counter()
+        if not self.enabled or (not force and now - self.last < self.every_s):
+            return
+        self.last = now
+        st = sim.state
+        done = st.step - self.step0
+        rate = done / max(now - self.t0, 1e-9)
+        p_c, p_k = sim.pressure()
+        eta = ""
+        if frac is not None and 0 < frac <= 1 and rate > 0:
+            eta = f" ETA {((now - self.t0) / frac - (now - self.t0)):.0f}s"
+        print(f"[stage {stage}] step {st.step} t={st.t:.6g} phi={st.phi():.5f} "
+              f"p={p_c + p_k:.4e} {rate:.0f} steps/s {rate * st.n:.3g} particle-steps/s{eta}",
+              file=self.stream, flush=True)
+
+
+def run_protocol(sim: Simulation, protocol: list[dict], output: dict, sink: Sink | None,
+                 progress: Progress | None = None, stage_offset: int = 0,
+                 first_frame: bool = True) -> dict:
+    """Run the stages of `protocol`; series and frames go to `sink`. Returns a summary."""
+    st = sim.state
+    progress = progress or Progress(enabled=False)
+    wall0 = time.perf_counter()
+    steps0 = st.step
+    for k, stage in enumerate(protocol):
+        idx = stage_offset + k
+        erate = float(stage["strain_rate"])
+        (kind, target), = stage["until"].items()
+        every_series = _interval_steps(output.get("series_every"), sim.dt, erate, "series_every")
+        every_frame = _interval_steps(output.get("frames_every"), sim.dt, erate, "frames_every")
+        n_steps = None
+        if kind == "steps":
+            n_steps = int(target)
+        elif kind == "duration":
+            n_steps = max(1, int(round(target / sim.dt)))
+        elif kind == "strain":
+            n_steps = max(1, int(math.ceil(target / (abs(erate) * sim.dt) - 1e-9)))
+        elif kind == "phi":
+            phi_now = st.phi()
+            if (erate > 0) != (target > phi_now):
+                raise ConfigError(
+                    f"protocol.{idx}: 'until: phi = {target}' cannot be reached from phi = "
+                    f"{phi_now:.5f} at strain_rate {erate} (volume fractions out of order)")
+            strain_needed = math.log(target / phi_now) / 3.0
+            n_steps = max(1, int(math.ceil(strain_needed / (erate * sim.dt) - 1e-9)))
+        if sink is not None:
+            if k == 0 or every_series:
+                sink.series(sim.observe(erate, idx))
+            if k == 0 and first_frame:
+                sink.frame(sim.frame(idx, "start"))
+        progress.begin(st.step)
+        done_in_stage = 0
+        while True:
+            if n_steps is not None and done_in_stage >= n_steps:
+                break
+            sim.step(erate)
+            done_in_stage += 1
+            if kind == "pressure":
+                p_c, p_k = sim.pressure()
+                if p_c + p_k >= target:
+                    break
+            if sink is not None:
+                if every_series and done_in_stage % every_series == 0:
+                    sink.series(sim.observe(erate, idx))
+                if every_frame and done_in_stage % every_frame == 0:
+                    sink.frame(sim.frame(idx, "interval"))
+            if progress.enabled and done_in_stage % 64 == 0:
+                frac = done_in_stage / n_steps if n_steps else None
+                progress.maybe(sim, idx, frac)
+        sim.check_finite()
+        if sink is not None:
+            if not (every_series and done_in_stage % every_series == 0):
+                sink.series(sim.observe(erate, idx))
+            if not (every_frame and done_in_stage % every_frame == 0):
+                sink.frame(sim.frame(idx, f"end of stage ({kind})"))
+        progress.maybe(sim, idx, 1.0, force=True)
+    wall = time.perf_counter() - wall0
+    steps = st.step - steps0
+    return {"steps": steps, "wall_s": wall, "particle_steps_per_s": steps * st.n / max(wall, 1e-9),
+            "rebuilds": sim.rebuilds, "effects": describe(sim.effects)}

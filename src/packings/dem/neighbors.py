@@ -1,0 +1,193 @@
+"""Verlet neighbour lists built with a cell grid, in canonical (sorted) order.
+
+The list holds each pair once (i < j) whose minimal-image distance is below
+`r_i + r_j + skin`; row i is sorted by j. The reverse index lists, for each particle j, the
+pairs (i, j) with i < j sorted by i. Tangential springs are carried from an old list to a new one
+by merging sorted rows, so a rebuild never changes the physics.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+
+@nb.njit(cache=True)
+def _insertion_sort(a, lo, hi):
+    for p in range(lo + 1, hi):
+        key = a[p]
+        q = p - 1
+        while q >= lo and a[q] > key:
+            a[q + 1] = a[q]
+            q -= 1
+        a[q + 1] = key
+
+
+@nb.njit(cache=True)
+def _bin_particles(x, box, ncell):
+    n = x.shape[0]
+    size = box / ncell
+    cell_of = np.empty(n, dtype=np.int64)
+    counts = np.zeros(ncell * ncell * ncell + 1, dtype=np.int64)
+    for i in range(n):
+        cx = int(x[i, 0] / size)
+        cy = int(x[i, 1] / size)
+        cz = int(x[i, 2] / size)
+        cx = min(max(cx, 0), ncell - 1)
+        cy = min(max(cy, 0), ncell - 1)
+        cz = min(max(cz, 0), ncell - 1)
+        c = (cx * ncell + cy) * ncell + cz
+        cell_of[i] = c
+        counts[c + 1] += 1
+    for c in range(ncell * ncell * ncell):
+        counts[c + 1] += counts[c]
+    order = np.empty(n, dtype=np.int64)
+    fill = counts[:-1].copy()
+    for i in range(n):
+        c = cell_of[i]
+        order[fill[c]] = i
+        fill[c] += 1
+    return cell_of, counts, order
+
+
+@nb.njit(cache=True, parallel=True)
+def _cell_pass(x, rad, box, skin, ncell, cell_of, cstart, order, nstart, nj, count_only):
+    n = x.shape[0]
+    inv_box = 1.0 / box
+    counts = np.zeros(n, dtype=np.int64)
+    for i in nb.prange(n):
+        c = cell_of[i]
+        cz = c % ncell
+        cy = (c // ncell) % ncell
+        cx = c // (ncell * ncell)
+        m = 0
+        if not count_only:
+            base = nstart[i]
+        else:
+            base = 0
+        for ox in range(-1, 2):
+            for oy in range(-1, 2):
+                for oz in range(-1, 2):
+                    nc = (
+                        ((cx + ox) % ncell) * ncell + ((cy + oy) % ncell)
+                    ) * ncell + ((cz + oz) % ncell)
+                    for q in range(cstart[nc], cstart[nc + 1]):
+                        j = order[q]
+                        if j <= i:
+                            continue
+                        dx = x[i, 0] - x[j, 0]
+                        dy = x[i, 1] - x[j, 1]
+                        dz = x[i, 2] - x[j, 2]
+                        dx -= box * math.floor(dx * inv_box + 0.5)
+                        dy -= box * math.floor(dy * inv_box + 0.5)
+                        dz -= box * math.floor(dz * inv_box + 0.5)
+                        cut = rad[i] + rad[j] + skin
+                        if dx * dx + dy * dy + dz * dz < cut * cut:
+                            if not count_only:
+                                nj[base + m] = j
+                            m += 1
+        counts[i] = m
+        if not count_only:
+            _insertion_sort(nj, base, base + m)
+    return counts
+
+
+@nb.njit(cache=True, parallel=True)
+def _brute_pass(x, rad, box, skin, nstart, nj, count_only):
+    n = x.shape[0]
+    inv_box = 1.0 / box
+    counts = np.zeros(n, dtype=np.int64)
+    for i in nb.prange(n):
+        m = 0
+        base = 0 if count_only else nstart[i]
+        for j in range(i + 1, n):
+            dx = x[i, 0] - x[j, 0]
+            dy = x[i, 1] - x[j, 1]
+            dz = x[i, 2] - x[j, 2]
+            dx -= box * math.floor(dx * inv_box + 0.5)
+            dy -= box * math.floor(dy * inv_box + 0.5)
+            dz -= box * math.floor(dz * inv_box + 0.5)
+            cut = rad[i] + rad[j] + skin
+            if dx * dx + dy * dy + dz * dz < cut * cut:
+                if not count_only:
+                    nj[base + m] = j
+                m += 1
+        counts[i] = m
+    return counts
+
+
+@nb.njit(cache=True)
+def reverse_index(nstart, nj, n):
+    """For each particle j, the pair slots k with nj[k] == j, ordered by the owner i."""
+    m = nj.shape[0]
+    rstart = np.zeros(n + 1, dtype=np.int64)
+    for k in range(m):
+        rstart[nj[k] + 1] += 1
+    for i in range(n):
+        rstart[i + 1] += rstart[i]
+    fill = rstart[:-1].copy()
+    rk = np.empty(m, dtype=np.int64)
+    for i in range(n):
+        for k in range(nstart[i], nstart[i + 1]):
+            j = nj[k]
+            rk[fill[j]] = k
+            fill[j] += 1
+    return rstart, rk
+
+
+@nb.njit(cache=True, parallel=True)
+def transfer_history(old_start, old_j, old_hist, old_slide, new_start, new_j, new_hist, new_slide):
+    """Copy springs of pairs present in both lists (rows sorted by j); others start at zero."""
+    n = new_start.shape[0] - 1
+    for i in nb.prange(n):
+        p = old_start[i]
+        pe = old_start[i + 1]
+        for k in range(new_start[i], new_start[i + 1]):
+            j = new_j[k]
+            while p < pe and old_j[p] < j:
+                p += 1
+            if p < pe and old_j[p] == j:
+                new_hist[k, 0] = old_hist[p, 0]
+                new_hist[k, 1] = old_hist[p, 1]
+                new_hist[k, 2] = old_hist[p, 2]
+                new_slide[k] = old_slide[p]
+            else:
+                new_hist[k, 0] = 0.0
+                new_hist[k, 1] = 0.0
+                new_hist[k, 2] = 0.0
+                new_slide[k] = False
+
+
+def build_list(x: np.ndarray, rad: np.ndarray, box: float, skin: float):
+    """Half Verlet list (nstart, nj): pairs i < j closer than r_i + r_j + skin, rows sorted."""
+    n = x.shape[0]
+    cutoff = 2.0 * float(rad.max()) + skin
+    ncell = int(box / cutoff)
+    if ncell >= 3:
+        cell_of, cstart, order = _bin_particles(x, box, ncell)
+        dummy = np.zeros(1, dtype=np.int64)
+        counts = _cell_pass(x, rad, box, skin, ncell, cell_of, cstart, order, dummy, dummy, True)
+        nstart = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(counts, out=nstart[1:])
+        nj = np.empty(nstart[-1], dtype=np.int64)
+        _cell_pass(x, rad, box, skin, ncell, cell_of, cstart, order, nstart, nj, False)
+    else:
+        dummy = np.zeros(1, dtype=np.int64)
+        counts = _brute_pass(x, rad, box, skin, dummy, dummy, True)
+        nstart = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(counts, out=nstart[1:])
+        nj = np.empty(nstart[-1], dtype=np.int64)
+        _brute_pass(x, rad, box, skin, nstart, nj, False)
+    return nstart, nj
+
+
+def brute_force_contacts(x: np.ndarray, rad: np.ndarray, box: float) -> set[tuple[int, int]]:
+    """Reference contact set by direct minimal-image distances (tests only; O(N^2))."""
+    d = x[:, None, :] - x[None, :, :]
+    d -= box * np.floor(d / box + 0.5)
+    r2 = (d**2).sum(-1)
+    rs = rad[:, None] + rad[None, :]
+    i, j = np.nonzero(np.triu(r2 < rs**2, k=1))
+    return set(zip(i.tolist(), j.tolist(), strict=True))

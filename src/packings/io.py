@@ -1,0 +1,251 @@
+"""HDF5 run files: one per run, series + frames, written so that a killed run stays readable.
+
+Layout (all float64 unless noted; units: mean diameter, density 1, k_n = 1):
+  /              attrs: scene (YAML), effects (JSON), dt, tc_min, n_particles, version, units
+  /particles/d   diameters (N,)
+  /series/<col>  one row per output time (see packings.dem.engine.SERIES_COLUMNS)
+  /frames/<x>    per frame: step, t, strain, L, L0, phi, stage, reason; x, v, omega, force,
+                 torque (F, N, 3); contact_start, contact_count (F,) into /contacts
+  /contacts/<x>  concatenated over frames: i, j (int64), fn, ft (M, 3), branch (M, 3),
+                 spring (M, 3), sliding (bool)
+The file is opened in SWMR mode after its datasets are created and flushed after every frame,
+so a run killed at any point leaves a file readable up to its last flushed frame.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pandas as pd
+
+from packings import __version__
+
+UNITS = "length: mean diameter; mass: density * diameter^3 (rho = 1); stiffness: k_n = 1"
+_INT_SERIES = {"step", "stage", "n_contacts"}
+_FRAME_SCALARS = {"step": np.int64, "t": np.float64, "strain": np.float64, "L": np.float64,
+                  "L0": np.float64, "phi": np.float64, "stage": np.int64}
+_FRAME_ARRAYS = ("x", "v", "omega", "force", "torque")
+_CONTACT_ARRAYS = {"i": (np.int64, ()), "j": (np.int64, ()), "fn": (np.float64, ()),
+                   "ft": (np.float64, (3,)), "branch": (np.float64, (3,)),
+                   "spring": (np.float64, (3,)), "sliding": (np.bool_, ())}
+
+
+class RunFileError(OSError):
+    """A run file that is missing, truncated or not a packings run."""
+
+
+class HDF5Sink:
+    """Writes a run; series rows are buffered and flushed with every frame (and every 30 s)."""
+
+    def __init__(self, path: str | Path, series_columns: tuple[str, ...], flush_every_s=30.0):
+        self.path = Path(path)
+        self.columns = tuple(series_columns)
+        self.flush_every_s = flush_every_s
+        self.buffer: list[dict] = []
+        self.file: h5py.File | None = None
+        self.n_frames = 0
+        self.n_contacts = 0
+        self.n_rows = 0
+        self.last_flush = time.monotonic()
+
+    def start(self, meta: dict, d: np.ndarray) -> None:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        f = h5py.File(self.path, "w", libver="latest")
+        n = d.shape[0]
+        for key, value in meta.items():
+            f.attrs[key] = value if not isinstance(value, dict) else json.dumps(value)
+        f.attrs["version"] = __version__
+        f.attrs["units"] = UNITS
+        f.attrs["n_particles"] = n
+        f.create_dataset("particles/d", data=d)
+        for col in self.columns:
+            dtype = np.int64 if col in _INT_SERIES else np.float64
+            f.create_dataset(f"series/{col}", shape=(0,), maxshape=(None,), dtype=dtype,
+                             chunks=(4096,))
+        for name, dtype in _FRAME_SCALARS.items():
+            f.create_dataset(f"frames/{name}", shape=(0,), maxshape=(None,), dtype=dtype,
+                             chunks=(256,))
+        f.create_dataset("frames/reason", shape=(0,), maxshape=(None,), dtype="S48",
+                         chunks=(256,))
+        for name in ("contact_start", "contact_count"):
+            f.create_dataset(f"frames/{name}", shape=(0,), maxshape=(None,), dtype=np.int64,
+                             chunks=(256,))
+        for name in _FRAME_ARRAYS:
+            f.create_dataset(f"frames/{name}", shape=(0, n, 3), maxshape=(None, n, 3),
+                             dtype=np.float64, chunks=(1, n, 3))
+        for name, (dtype, tail) in _CONTACT_ARRAYS.items():
+            f.create_dataset(f"contacts/{name}", shape=(0, *tail), maxshape=(None, *tail),
+                             dtype=dtype, chunks=(16384, *tail))
+        f.swmr_mode = True
+        self.file = f
+
+    def series(self, row: dict) -> None:
+        self.buffer.append(row)
+        if time.monotonic() - self.last_flush > self.flush_every_s:
+            self.flush()
+
+    def _write_series(self) -> None:
+        if not self.buffer:
+            return
+        f = self.file
+        k = len(self.buffer)
+        for col in self.columns:
+            ds = f[f"series/{col}"]
+            ds.resize((self.n_rows + k,))
+            ds[self.n_rows:] = np.array([r[col] for r in self.buffer], dtype=ds.dtype)
+        self.n_rows += k
+        self.buffer.clear()
+
+    def frame(self, fr: dict) -> None:
+        f = self.file
+        idx = self.n_frames
+        for name in _FRAME_SCALARS:
+            ds = f[f"frames/{name}"]
+            ds.resize((idx + 1,))
+            ds[idx] = fr[name]
+        ds = f["frames/reason"]
+        ds.resize((idx + 1,))
+        ds[idx] = str(fr.get("reason", ""))[:48].encode()
+        for name in _FRAME_ARRAYS:
+            ds = f[f"frames/{name}"]
+            ds.resize((idx + 1, *ds.shape[1:]))
+            ds[idx] = fr[name]
+        m = fr["pairs"].shape[0]
+        start = self.n_contacts
+        values = {"i": fr["pairs"][:, 0], "j": fr["pairs"][:, 1], "fn": fr["fn"], "ft": fr["ft"],
+                  "branch": fr["branch"], "spring": fr["spring"], "sliding": fr["sliding"]}
+        for name, arr in values.items():
+            ds = f[f"contacts/{name}"]
+            ds.resize((start + m, *ds.shape[1:]))
+            if m:
+                ds[start:] = arr
+        for name, value in (("contact_start", start), ("contact_count", m)):
+            ds = f[f"frames/{name}"]
+            ds.resize((idx + 1,))
+            ds[idx] = value
+        self.n_contacts += m
+        self.n_frames += 1
+        self.flush()
+
+    def flush(self) -> None:
+        if self.file is None:
+            return
+        self._write_series()
+        self.file.flush()
+        self.last_flush = time.monotonic()
+
+    def close(self, summary: dict | None = None) -> None:
+        if self.file is None:
+            return
+        self.flush()
+        self.file.close()
+        self.file = None
+        if summary:
+            with h5py.File(self.path, "r+") as f:
+                for key, value in summary.items():
+                    f.attrs[f"summary_{key}"] = value
+
+
+def _open(path: str | Path) -> h5py.File:
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"run file not found: {path}")
+    try:
+        f = h5py.File(path, "r", libver="latest", swmr=True)
+    except OSError:
+        try:
+            f = h5py.File(path, "r")
+        except OSError as exc:
+            raise RunFileError(f"{path}: not a readable HDF5 file (truncated or corrupt?): "
+                               f"{exc.__class__.__name__}") from None
+    if "series" not in f or "frames" not in f:
+        f.close()
+        raise RunFileError(f"{path}: not a packings run file (no /series or /frames)")
+    return f
+
+
+def read_meta(path: str | Path) -> dict:
+    with _open(path) as f:
+        meta = {k: (v.item() if hasattr(v, "item") else v) for k, v in f.attrs.items()}
+    for key in ("effects",):
+        if isinstance(meta.get(key), str):
+            meta[key] = json.loads(meta[key])
+    return meta
+
+
+def read_series(path: str | Path) -> pd.DataFrame:
+    """The run's time series as a DataFrame (columns t, L, phi, p, ek, er, ep_n, ep_t, ea, c,
+    p_slide, ... ; one row per output time)."""
+    with _open(path) as f:
+        g = f["series"]
+        data = {name: g[name][()] for name in g}
+    n = min((len(v) for v in data.values()), default=0)
+    return pd.DataFrame({k: v[:n] for k, v in data.items()})
+
+
+def n_frames(path: str | Path) -> int:
+    with _open(path) as f:
+        return _complete_frames(f)
+
+
+def _complete_frames(f: h5py.File) -> int:
+    # a frame counts once its last-written dataset holds it
+    return int(min(f["frames/contact_count"].shape[0], f["frames/torque"].shape[0]))
+
+
+def read_frame(path: str | Path, k: int = -1) -> dict:
+    """Frame k (negative counts from the end): x (N, 3), d, v, omega, L, contacts (DataFrame
+    with i, j, fn, ft (|f_t|), ftx, fty, ftz, bx, by, bz, sx, sy, sz, sliding), force, torque,
+    t, strain, step, phi, stage."""
+    with _open(path) as f:
+        count = _complete_frames(f)
+        if not -count <= k < count:
+            raise IndexError(f"frame {k} out of range: {path} has {count} frame(s) "
+                             f"(allowed {-count}..{count - 1})")
+        idx = k % count
+        fr = f["frames"]
+        out = {name: fr[name][idx].item() for name in _FRAME_SCALARS}
+        out["reason"] = fr["reason"][idx].decode()
+        for name in _FRAME_ARRAYS:
+            out[name] = fr[name][idx]
+        out["d"] = f["particles/d"][()]
+        start = int(fr["contact_start"][idx])
+        m = int(fr["contact_count"][idx])
+        c = f["contacts"]
+        sl = slice(start, start + m)
+        ft = c["ft"][sl]
+        branch = c["branch"][sl]
+        spring = c["spring"][sl]
+        out["contacts"] = pd.DataFrame({
+            "i": c["i"][sl], "j": c["j"][sl], "fn": c["fn"][sl],
+            "ft": np.sqrt((ft**2).sum(axis=1)) if m else np.zeros(0),
+            "ftx": ft[:, 0], "fty": ft[:, 1], "ftz": ft[:, 2],
+            "bx": branch[:, 0], "by": branch[:, 1], "bz": branch[:, 2],
+            "sx": spring[:, 0], "sy": spring[:, 1], "sz": spring[:, 2],
+            "sliding": c["sliding"][sl],
+        })
+        out["index"] = idx
+        out["n_frames"] = count
+        out["effects"] = json.loads(f.attrs["effects"]) if "effects" in f.attrs else {}
+    return out
+
+
+def state_from_frame(path: str | Path, k: int = -1):
+    """A restartable engine State from frame k of a run file."""
+    from packings.dem.engine import State
+
+    fr = read_frame(path, k)
+    con = fr["contacts"]
+    return State(
+        x=np.ascontiguousarray(fr["x"]), v=np.ascontiguousarray(fr["v"]), d=fr["d"],
+        box=fr["L"], box0=fr["L0"], w=np.ascontiguousarray(fr["omega"]), strain=fr["strain"],
+        t=fr["t"], step=int(fr["step"]), force=np.ascontiguousarray(fr["force"]),
+        torque=np.ascontiguousarray(fr["torque"]),
+        pairs=con[["i", "j"]].to_numpy(dtype=np.int64),
+        springs=con[["sx", "sy", "sz"]].to_numpy(dtype=np.float64),
+        sliding=con["sliding"].to_numpy(dtype=bool),
+    ), fr["effects"]

@@ -1,0 +1,315 @@
+"""Numba kernel: exact min-cost flow for the diagram-matching (transport) problem on a
+sparse candidate graph, by successive shortest paths (Dijkstra with node potentials).
+
+Nodes.  Source side: A_0..A_{n-1} (supply 1 each) and the diagonal DS = index n
+(supply m).  Sink side: B_0..B_{m-1} (demand 1 each) and the diagonal DT = index m
+(demand n).  Arcs (all source -> sink): candidate A_i -> B_j (cost c_ij, cap 1),
+A_i -> DT (cost dA_i, cap 1), DS -> B_j (cost dB_j, cap 1), DS -> DT (cost 0, cap inf).
+This is the (n+1) x (m+1) transport form of the usual (n+m) x (n+m) augmented
+assignment problem (all diagonal copies merged into one node on each side), so the
+diagonal needs two dual variables instead of n + m.
+
+Reduced cost of a residual arc u -> v:  c(u, v) + pi(u) - pi(v) >= 0 is maintained
+(up to round-off, negative values are clipped to 0 inside Dijkstra).  On return the flow
+is optimal on the candidate graph and (piS, piT) is a dual certificate for it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+INF = np.inf
+
+
+@njit(cache=True, inline="always")
+def _hpush(hk, hv, size, key, val):
+    pos = size
+    hk[pos] = key
+    hv[pos] = val
+    while pos > 0:
+        par = (pos - 1) >> 1
+        if hk[par] <= key:
+            break
+        hk[pos] = hk[par]
+        hv[pos] = hv[par]
+        pos = par
+    hk[pos] = key
+    hv[pos] = val
+    return size + 1
+
+
+@njit(cache=True, inline="always")
+def _hpop(hk, hv, size):
+    key = hk[0]
+    val = hv[0]
+    size -= 1
+    if size > 0:
+        lk = hk[size]
+        lv = hv[size]
+        pos = 0
+        while True:
+            c = 2 * pos + 1
+            if c >= size:
+                break
+            if c + 1 < size and hk[c + 1] < hk[c]:
+                c += 1
+            if hk[c] >= lk:
+                break
+            hk[pos] = hk[c]
+            hv[pos] = hv[c]
+            pos = c
+        hk[pos] = lk
+        hv[pos] = lv
+    return key, val, size
+
+
+@njit(cache=True)
+def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB):
+    """Returns (mateA, mateB, f, piS, piT, n_aug).
+
+    mateA[i] in 0..m-1 (matched B) or m (diagonal); mateB[j] in 0..n-1 or n (diagonal);
+    f = flow on DS -> DT."""
+    mateA = np.full(n, -1, np.int64)
+    mateB = np.full(m, -1, np.int64)
+    costB = np.zeros(m)  # cost of the arc currently carrying flow into B_j
+    piS = np.zeros(n + 1)
+    piT = np.zeros(m + 1)
+    # ---- column reduction: piT[v] = cheapest incoming arc, assign if source free ----
+    argB = np.full(m, n, np.int64)
+    for j in range(m):
+        piT[j] = dB[j]
+    for i in range(n):
+        for e in range(indptr[i], indptr[i + 1]):
+            j = indices[e]
+            if cost[e] < piT[j]:
+                piT[j] = cost[e]
+                argB[j] = i
+    piT[m] = 0.0  # DS -> DT costs 0 and every A_i -> DT costs >= 0
+    K = 0
+    for j in range(m):
+        s = argB[j]
+        if s == n:
+            mateB[j] = n
+            costB[j] = dB[j]
+            K += 1
+        elif mateA[s] == -1:
+            mateA[s] = j
+            mateB[j] = s
+            costB[j] = piT[j]
+    f = min(m - K, n)
+    exS = m - K - f
+    defT = n - f
+
+    nS = n + 1
+    nT = m + 1
+    dS = np.full(nS, INF)
+    dT = np.full(nT, INF)
+    finS = np.zeros(nS, np.bool_)
+    finT = np.zeros(nT, np.bool_)
+    predS = np.full(nS, -1, np.int64)
+    predT = np.full(nT, -1, np.int64)
+    predC = np.zeros(nT)  # cost of the forward arc that reached a sink node
+    touched = np.empty(nS + nT, np.int64)
+    cap = 4 * (indices.size + 2 * (n + m) + 8)
+    hk = np.empty(cap)
+    hv = np.empty(cap, np.int64)
+    n_aug = 0
+
+    free = [i for i in range(n) if mateA[i] == -1]
+    qi = 0
+    while True:
+        if qi < len(free):
+            s = free[qi]
+            qi += 1
+        elif exS > 0:
+            s = n
+        else:
+            break
+        # ---------------- Dijkstra from source s ----------------
+        nt = 0
+        size = 0
+        dS[s] = 0.0
+        touched[nt] = s
+        nt += 1
+        size = _hpush(hk, hv, size, 0.0, s)
+        target = -1
+        D = 0.0
+        while size > 0:
+            key, code, size = _hpop(hk, hv, size)
+            if code < nS:
+                u = code
+                if finS[u] or key > dS[u]:
+                    continue
+                finS[u] = True
+                du = key
+                if u < n:
+                    pu = piS[u]
+                    mu = mateA[u]
+                    for e in range(indptr[u], indptr[u + 1]):
+                        j = indices[e]
+                        if j == mu or finT[j]:
+                            continue
+                        rc = cost[e] + pu - piT[j]
+                        if rc < 0.0:
+                            rc = 0.0
+                        nd = du + rc
+                        if nd < dT[j]:
+                            if dT[j] == INF:
+                                touched[nt] = nS + j
+                                nt += 1
+                            dT[j] = nd
+                            predT[j] = u
+                            predC[j] = cost[e]
+                            size = _hpush(hk, hv, size, nd, nS + j)
+                    if mu != m and not finT[m]:
+                        rc = dA[u] + pu - piT[m]
+                        if rc < 0.0:
+                            rc = 0.0
+                        nd = du + rc
+                        if nd < dT[m]:
+                            if dT[m] == INF:
+                                touched[nt] = nS + m
+                                nt += 1
+                            dT[m] = nd
+                            predT[m] = u
+                            predC[m] = dA[u]
+                            size = _hpush(hk, hv, size, nd, nS + m)
+                else:  # DS
+                    pu = piS[n]
+                    for j in range(m):
+                        if mateB[j] == n or finT[j]:
+                            continue
+                        rc = dB[j] + pu - piT[j]
+                        if rc < 0.0:
+                            rc = 0.0
+                        nd = du + rc
+                        if nd < dT[j]:
+                            if dT[j] == INF:
+                                touched[nt] = nS + j
+                                nt += 1
+                            dT[j] = nd
+                            predT[j] = n
+                            predC[j] = dB[j]
+                            size = _hpush(hk, hv, size, nd, nS + j)
+                    if not finT[m]:
+                        rc = pu - piT[m]
+                        if rc < 0.0:
+                            rc = 0.0
+                        nd = du + rc
+                        if nd < dT[m]:
+                            if dT[m] == INF:
+                                touched[nt] = nS + m
+                                nt += 1
+                            dT[m] = nd
+                            predT[m] = n
+                            predC[m] = 0.0
+                            size = _hpush(hk, hv, size, nd, nS + m)
+            else:
+                v = code - nS
+                if finT[v] or key > dT[v]:
+                    continue
+                finT[v] = True
+                dv = key
+                if v < m:
+                    if mateB[v] == -1:
+                        target = v
+                        D = dv
+                        break
+                    u = mateB[v]
+                    if finS[u]:
+                        continue
+                    rc = -costB[v] + piT[v] - piS[u]
+                    if rc < 0.0:
+                        rc = 0.0
+                    nd = dv + rc
+                    if nd < dS[u]:
+                        if dS[u] == INF:
+                            touched[nt] = u
+                            nt += 1
+                        dS[u] = nd
+                        predS[u] = v
+                        size = _hpush(hk, hv, size, nd, u)
+                else:  # DT
+                    if defT > 0:
+                        target = m
+                        D = dv
+                        break
+                    pv = piT[m]
+                    for i in range(n):
+                        if mateA[i] != m or finS[i]:
+                            continue
+                        rc = -dA[i] + pv - piS[i]
+                        if rc < 0.0:
+                            rc = 0.0
+                        nd = dv + rc
+                        if nd < dS[i]:
+                            if dS[i] == INF:
+                                touched[nt] = i
+                                nt += 1
+                            dS[i] = nd
+                            predS[i] = m
+                            size = _hpush(hk, hv, size, nd, i)
+                    if f > 0 and not finS[n]:
+                        rc = pv - piS[n]
+                        if rc < 0.0:
+                            rc = 0.0
+                        nd = dv + rc
+                        if nd < dS[n]:
+                            if dS[n] == INF:
+                                touched[nt] = n
+                                nt += 1
+                            dS[n] = nd
+                            predS[n] = m
+                            size = _hpush(hk, hv, size, nd, n)
+        if target < 0:
+            # cannot happen: the graph always contains the diagonal arcs
+            raise RuntimeError("no augmenting path")
+        # ---------------- potentials: pi += min(d, D) - D ----------------
+        for t in range(nt):
+            c = touched[t]
+            if c < nS:
+                if dS[c] < D:
+                    piS[c] += dS[c] - D
+                dS[c] = INF
+                finS[c] = False
+            else:
+                v = c - nS
+                if dT[v] < D:
+                    piT[v] += dT[v] - D
+                dT[v] = INF
+                finT[v] = False
+        # ---------------- augment one unit along the path ----------------
+        v = target
+        while True:
+            u = predT[v]
+            cuv = predC[v]
+            vprev = predS[u] if u != s else -1
+            if u < n:
+                mateA[u] = v
+                if v < m:
+                    mateB[v] = u
+                    costB[v] = cuv
+            else:
+                if v < m:
+                    mateB[v] = n
+                    costB[v] = cuv
+                else:
+                    f += 1
+            if u == s:
+                break
+            if u == n and vprev == m:
+                f -= 1
+            v = vprev
+        if s == n:
+            exS -= 1
+        if target == m:
+            defT -= 1
+        n_aug += 1
+        for t in range(nt):
+            c = touched[t]
+            if c < nS:
+                predS[c] = -1
+            else:
+                predT[c - nS] = -1
+    return mateA, mateB, f, piS, piT, n_aug
