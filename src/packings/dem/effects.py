@@ -102,7 +102,7 @@ class Effect:
 
 # Hooks of the generated kernel (see kernels.py):
 #   pair_normal      adds to the scalar `fn`                  (inputs: delta, delta_dot)
-#   pair_tangential  adds to the trial force (ftx, fty, ftz)  (inputs: sx, sy, sz, vtx, vty, vtz)
+#   pair_tangential  adds to the trial force (ftx, fty, ftz)  (inputs: nsx, nsy, nsz, vtx, ...)
 #                    and to its viscous part (fdx, fdy, fdz)
 #   pair_limit       limits the trial force, sets `sliding`, and the new spring (nsx, nsy, nsz)
 #   particle_force   adds to (fx, fy, fz) of particle i       (inputs: vx, vy, vz)
@@ -127,7 +127,7 @@ REGISTRY: dict[str, dict[str, Effect]] = {
         "coulomb_spring": Effect(
             "coulomb_spring", "tangential", "pair_tangential",
             (
-                "_ax, _ay, _az = tangential_spring(sx, sy, sz, P_kt)",
+                "_ax, _ay, _az = tangential_spring(nsx, nsy, nsz, P_kt)",
                 "ftx += _ax", "fty += _ay", "ftz += _az",
             ),
             ("kt",), frozenset({"history", "rotation", "tangential"}),

@@ -65,41 +65,54 @@ def _hpop(hk, hv, size):
 
 
 @njit(cache=True)
-def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB):
-    """Returns (mateA, mateB, f, piS, piT, n_aug).
+def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm):
+    """Solve on the candidate graph.  ``state = (mateA, mateB, costB, piS, piT, fbox)``
+    is updated in place; with ``warm`` it must hold a flow that satisfies the reduced-cost
+    conditions (free rows allowed), otherwise it is initialised by column reduction.
 
-    mateA[i] in 0..m-1 (matched B) or m (diagonal); mateB[j] in 0..n-1 or n (diagonal);
-    f = flow on DS -> DT."""
-    mateA = np.full(n, -1, np.int64)
-    mateB = np.full(m, -1, np.int64)
-    costB = np.zeros(m)  # cost of the arc currently carrying flow into B_j
-    piS = np.zeros(n + 1)
-    piT = np.zeros(m + 1)
-    # ---- column reduction: piT[v] = cheapest incoming arc, assign if source free ----
-    argB = np.full(m, n, np.int64)
-    for j in range(m):
-        piT[j] = dB[j]
-    for i in range(n):
-        for e in range(indptr[i], indptr[i + 1]):
-            j = indices[e]
-            if cost[e] < piT[j]:
-                piT[j] = cost[e]
-                argB[j] = i
-    piT[m] = 0.0  # DS -> DT costs 0 and every A_i -> DT costs >= 0
+    mateA[i] in 0..m-1 (matched B), m (diagonal) or -1; mateB[j] in 0..n-1, n (diagonal)
+    or -1; costB[j] the cost of the arc carrying flow into B_j; fbox[0] = flow DS -> DT.
+    Returns (number of augmentations, f); fbox is not reliably written back by Numba
+    when it arrives inside a tuple, so the caller stores f itself."""
+    mateA, mateB, costB, piS, piT, fbox = state
+    if not warm:
+        mateA[:] = -1
+        mateB[:] = -1
+        piS[:] = 0.0
+        # column reduction: piT[v] = cheapest incoming arc, assign if source free
+        argB = np.full(m, n, np.int64)
+        for j in range(m):
+            piT[j] = dB[j]
+        for i in range(n):
+            for e in range(indptr[i], indptr[i + 1]):
+                j = indices[e]
+                if cost[e] < piT[j]:
+                    piT[j] = cost[e]
+                    argB[j] = i
+        piT[m] = 0.0  # DS -> DT costs 0 and every A_i -> DT costs >= 0
+        K = 0
+        for j in range(m):
+            s = argB[j]
+            if s == n:
+                mateB[j] = n
+                costB[j] = dB[j]
+                K += 1
+            elif mateA[s] == -1:
+                mateA[s] = j
+                mateB[j] = s
+                costB[j] = piT[j]
+        fbox[0] = min(m - K, n)
+    f = fbox[0]
     K = 0
     for j in range(m):
-        s = argB[j]
-        if s == n:
-            mateB[j] = n
-            costB[j] = dB[j]
+        if mateB[j] == n:
             K += 1
-        elif mateA[s] == -1:
-            mateA[s] = j
-            mateB[j] = s
-            costB[j] = piT[j]
-    f = min(m - K, n)
+    nDT = 0
+    for i in range(n):
+        if mateA[i] == m:
+            nDT += 1
     exS = m - K - f
-    defT = n - f
+    defT = n - nDT - f
 
     nS = n + 1
     nT = m + 1
@@ -312,4 +325,205 @@ def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB):
                 predS[c] = -1
             else:
                 predT[c - nS] = -1
-    return mateA, mateB, f, piS, piT, n_aug
+    fbox[0] = f
+    return n_aug, f
+
+
+@njit(cache=True)
+def is_candidate(rows, idx, indptr, indices):
+    """out[r, t] = (rows[r], idx[r, t]) is an arc of the CSR graph (sorted columns)."""
+    R, Kq = idx.shape
+    out = np.zeros((R, Kq), np.bool_)
+    for r in range(R):
+        lo0 = indptr[rows[r]]
+        hi0 = indptr[rows[r] + 1]
+        for t in range(Kq):
+            j = idx[r, t]
+            lo = lo0
+            hi = hi0
+            while lo < hi:
+                mid = (lo + hi) >> 1
+                if indices[mid] < j:
+                    lo = mid + 1
+                else:
+                    hi = mid
+            out[r, t] = lo < hi0 and indices[lo] == j
+    return out
+
+
+@njit(cache=True)
+def hub_potentials(n, m, indptr, indices, cost, dA, dB, state, f):
+    """Re-centre the potentials of an optimal flow on the diagonal: one full Dijkstra
+    (reduced costs) from DS and DT, then pi += min(d, Dmax).  Feasibility on the
+    candidate graph is kept (same argument as the SSP update) and pi(v) - pi(diag)
+    becomes the shortest-path distance diag -> v in the residual graph, which only
+    involves nearby points and the diagonal arcs; this is what makes the dual certificate
+    succeed on the dense graph.  Requires f > 0 (then DS and DT have equal potentials)."""
+    mateA, mateB, costB, piS, piT, fbox = state
+    nS = n + 1
+    nT = m + 1
+    defT = 0
+    dS = np.full(nS, INF)
+    dT = np.full(nT, INF)
+    finS = np.zeros(nS, np.bool_)
+    finT = np.zeros(nT, np.bool_)
+    predS = np.full(nS, -1, np.int64)
+    predT = np.full(nT, -1, np.int64)
+    predC = np.zeros(nT)
+    touched = np.empty(nS + nT, np.int64)
+    cap = 4 * (indices.size + 2 * (n + m) + 8)
+    hk = np.empty(cap)
+    hv = np.empty(cap, np.int64)
+    s = -1
+    # ---------------- Dijkstra from source s ----------------
+    nt = 0
+    size = 0
+    dS[n] = 0.0
+    dT[m] = 0.0
+    touched[0] = n
+    touched[1] = nS + m
+    nt = 2
+    size = _hpush(hk, hv, size, 0.0, n)
+    size = _hpush(hk, hv, size, 0.0, nS + m)
+    target = -1
+    D = 0.0
+    while size > 0:
+        key, code, size = _hpop(hk, hv, size)
+        if code < nS:
+            u = code
+            if finS[u] or key > dS[u]:
+                continue
+            finS[u] = True
+            du = key
+            if u < n:
+                pu = piS[u]
+                mu = mateA[u]
+                for e in range(indptr[u], indptr[u + 1]):
+                    j = indices[e]
+                    if j == mu or finT[j]:
+                        continue
+                    rc = cost[e] + pu - piT[j]
+                    if rc < 0.0:
+                        rc = 0.0
+                    nd = du + rc
+                    if nd < dT[j]:
+                        if dT[j] == INF:
+                            touched[nt] = nS + j
+                            nt += 1
+                        dT[j] = nd
+                        predT[j] = u
+                        predC[j] = cost[e]
+                        size = _hpush(hk, hv, size, nd, nS + j)
+                if mu != m and not finT[m]:
+                    rc = dA[u] + pu - piT[m]
+                    if rc < 0.0:
+                        rc = 0.0
+                    nd = du + rc
+                    if nd < dT[m]:
+                        if dT[m] == INF:
+                            touched[nt] = nS + m
+                            nt += 1
+                        dT[m] = nd
+                        predT[m] = u
+                        predC[m] = dA[u]
+                        size = _hpush(hk, hv, size, nd, nS + m)
+            else:  # DS
+                pu = piS[n]
+                for j in range(m):
+                    if mateB[j] == n or finT[j]:
+                        continue
+                    rc = dB[j] + pu - piT[j]
+                    if rc < 0.0:
+                        rc = 0.0
+                    nd = du + rc
+                    if nd < dT[j]:
+                        if dT[j] == INF:
+                            touched[nt] = nS + j
+                            nt += 1
+                        dT[j] = nd
+                        predT[j] = n
+                        predC[j] = dB[j]
+                        size = _hpush(hk, hv, size, nd, nS + j)
+                if not finT[m]:
+                    rc = pu - piT[m]
+                    if rc < 0.0:
+                        rc = 0.0
+                    nd = du + rc
+                    if nd < dT[m]:
+                        if dT[m] == INF:
+                            touched[nt] = nS + m
+                            nt += 1
+                        dT[m] = nd
+                        predT[m] = n
+                        predC[m] = 0.0
+                        size = _hpush(hk, hv, size, nd, nS + m)
+        else:
+            v = code - nS
+            if finT[v] or key > dT[v]:
+                continue
+            finT[v] = True
+            dv = key
+            if v < m:
+                if mateB[v] == -1:
+                    target = v
+                    D = dv
+                    break
+                u = mateB[v]
+                if finS[u]:
+                    continue
+                rc = -costB[v] + piT[v] - piS[u]
+                if rc < 0.0:
+                    rc = 0.0
+                nd = dv + rc
+                if nd < dS[u]:
+                    if dS[u] == INF:
+                        touched[nt] = u
+                        nt += 1
+                    dS[u] = nd
+                    predS[u] = v
+                    size = _hpush(hk, hv, size, nd, u)
+            else:  # DT
+                if defT > 0:
+                    target = m
+                    D = dv
+                    break
+                pv = piT[m]
+                for i in range(n):
+                    if mateA[i] != m or finS[i]:
+                        continue
+                    rc = -dA[i] + pv - piS[i]
+                    if rc < 0.0:
+                        rc = 0.0
+                    nd = dv + rc
+                    if nd < dS[i]:
+                        if dS[i] == INF:
+                            touched[nt] = i
+                            nt += 1
+                        dS[i] = nd
+                        predS[i] = m
+                        size = _hpush(hk, hv, size, nd, i)
+                if f > 0 and not finS[n]:
+                    rc = pv - piS[n]
+                    if rc < 0.0:
+                        rc = 0.0
+                    nd = dv + rc
+                    if nd < dS[n]:
+                        if dS[n] == INF:
+                            touched[nt] = n
+                            nt += 1
+                        dS[n] = nd
+                        predS[n] = m
+                        size = _hpush(hk, hv, size, nd, n)
+    Dmax = 0.0
+    for t in range(nt):
+        c = touched[t]
+        if c < nS:
+            if dS[c] > Dmax:
+                Dmax = dS[c]
+        elif dT[c - nS] > Dmax:
+            Dmax = dT[c - nS]
+    for i in range(nS):
+        piS[i] += min(dS[i], Dmax)
+    for j in range(nT):
+        piT[j] += min(dT[j], Dmax)
+    return target

@@ -22,6 +22,13 @@ import numpy as np
 __all__ = ["wasserstein", "bottleneck", "W2Info"]
 
 _EPS = np.finfo(np.float64).eps
+KQ0 = 32
+
+
+def _kdtree(x):
+    from scipy.spatial import cKDTree
+
+    return cKDTree(x)
 
 
 def _as_diagram(a) -> np.ndarray:
@@ -101,13 +108,21 @@ def _candidates(a, b, k):
 
 
 def _csr(n, m, rows, cols, a, b):
-    key = np.unique(rows * m + cols)
+    key = np.sort(rows * m + cols)
+    if key.size > 1:
+        key = key[np.concatenate([[True], key[1:] != key[:-1]])]
     rows, cols = key // m, key % m
     indptr = np.zeros(n + 1, np.int64)
     np.add.at(indptr, rows + 1, 1)
     np.cumsum(indptr, out=indptr)
     cost = (a[rows, 0] - b[cols, 0]) ** 2 + (a[rows, 1] - b[cols, 1]) ** 2
     return indptr, cols, cost, rows
+
+
+def _is_candidate(rows, idx, indptr, indices):
+    from ._ssp import is_candidate
+
+    return is_candidate(rows.astype(np.int64), np.ascontiguousarray(idx, dtype=np.int64), indptr, indices)
 
 
 def _primal_cost(a, b, mateA, mateB, dA, dB):
@@ -119,7 +134,7 @@ def _primal_cost(a, b, mateA, mateB, dA, dB):
     return math.fsum(parts.tolist())
 
 
-def _certify(a, b, piS, piT, cand_keys, kq0):
+def _certify(a, b, piS, piT, indptr, indices, kq0):
     """Certified lower bound on the reduced costs of all non-candidate A->B arcs.
 
     min_j (|a_i - b_j|^2 - piT_j) is an exact nearest-neighbour query in 3D after
@@ -152,7 +167,7 @@ def _certify(a, b, piS, piT, cand_keys, kq0):
         dist = np.asarray(dist).reshape(rows.size, kq)
         idx = np.asarray(idx).reshape(rows.size, kq)
         r2 = rows[:, None]
-        is_cand = np.isin(r2 * m + idx, cand_keys, assume_unique=False)
+        is_cand = _is_candidate(rows, idx, indptr, indices)
         c = (a[r2, 0] - b[idx, 0]) ** 2 + (a[r2, 1] - b[idx, 1]) ** 2
         rc = c + piS_a[r2] - piT_b[idx]
         rc_nc = np.where(is_cand, np.inf, rc)
@@ -175,26 +190,51 @@ def _certify(a, b, piS, piT, cand_keys, kq0):
     return viol, e, e
 
 
-def _w2_sparse(a, b, k=16, rtol=1e-11, max_rounds=6, k_max=128):
+def _w2_sparse(a, b, k=16, rtol=1e-11, max_rounds=8, k_max=128, recentre=True):
     """Sparse exact W2 with dual certificate.  Returns (value, W2Info) or (None, info)."""
-    from ._ssp import solve_sparse_transport
+    from ._ssp import hub_potentials, solve_sparse_transport
 
     n, m = a.shape[0], b.shape[0]
     dA, dB = _diag_cost(a), _diag_cost(b)
     rows, cols = _candidates(a, b, k)
     info = W2Info(method="sparse", value=float("nan"), lower_bound=0.0)
+    state = (
+        np.full(n, -1, np.int64),
+        np.full(m, -1, np.int64),
+        np.zeros(m),
+        np.zeros(n + 1),
+        np.zeros(m + 1),
+        np.zeros(1, np.int64),
+    )
+    mateA, mateB, costB, piS, piT, _ = state
+    warm = False
     for rnd in range(1, max_rounds + 1):
         indptr, indices, cost, rows = _csr(n, m, rows, cols, a, b)
         cols = indices
-        mateA, mateB, f, piS, piT, n_aug = solve_sparse_transport(
-            n, m, indptr, indices, cost, dA, dB
-        )
+        if warm:
+            # new arcs may have negative reduced cost: free their rows (unmatch) and raise
+            # the row potential; this restores the reduced-cost conditions exactly.
+            rc = cost + piS[rows] - piT[cols]
+            neg = (rc < 0.0) & (mateA[rows] != cols)
+            if neg.any():
+                lift = np.zeros(n)
+                np.maximum.at(lift, rows[neg], -rc[neg])
+                fr = np.flatnonzero(lift > 0.0)
+                old = mateA[fr]
+                mateB[old[old < m]] = -1
+                mateA[fr] = -1
+                piS[fr] += lift[fr]
+        n_aug, f = solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm)
+        state[5][0] = f
+        if f > 0 and recentre:
+            hub_potentials(n, m, indptr, indices, cost, dA, dB, state, f)
+        warm = True
         info.rounds = rnd
         info.n_candidates = int(indices.size)
         info.n_augmentations += int(n_aug)
         total = _primal_cost(a, b, mateA, mateB, dA, dB)
         deg = int(np.diff(indptr).max())
-        viol, bi, bj = _certify(a, b, piS, piT, rows * m + cols, deg + 8)
+        viol, bi, bj = _certify(a, b, piS, piT, indptr, indices, KQ0)
         # an optimal flow uses at most min(n, m) A->B arcs, each with reduced cost
         # >= -viol, so  optimum >= total - min(n, m) * viol
         gap = min(n, m) * viol
@@ -203,7 +243,8 @@ def _w2_sparse(a, b, k=16, rtol=1e-11, max_rounds=6, k_max=128):
             info.gap_bound = gap
             info.lower_bound = math.sqrt(max(total - gap, 0.0))
             return info.value, info
-        n_bad = np.unique(bi).size
+        bad_rows = np.unique(bi)
+        n_bad = bad_rows.size
         info.notes.append(f"round {rnd} (k={k}): gap {gap:.3g}, {n_bad} rows violate")
         if n_bad > 0.02 * n and 2 * k <= k_max:
             k *= 2
@@ -212,6 +253,13 @@ def _w2_sparse(a, b, k=16, rtol=1e-11, max_rounds=6, k_max=128):
             cols = np.concatenate([cols, c2])
         elif bi.size == 0:
             break
+        else:
+            # violating rows: widen their own neighbourhood (4k) as well
+            kk = min(4 * k, m)
+            _, nb = _kdtree(b).query(a[bad_rows], k=kk)
+            nb = np.asarray(nb).reshape(bad_rows.size, kk)
+            rows = np.concatenate([rows, np.repeat(bad_rows, kk)])
+            cols = np.concatenate([cols, nb.ravel()])
         rows = np.concatenate([rows, bi])
         cols = np.concatenate([cols, bj])
     info.method = "failed"
