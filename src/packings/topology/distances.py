@@ -190,9 +190,9 @@ def _certify(a, b, piS, piT, indptr, indices, kq0):
     return viol, e, e
 
 
-def _w2_sparse(a, b, k=16, rtol=1e-11, max_rounds=8, k_max=128, recentre=True):
+def _w2_sparse(a, b, k=32, rtol=1e-11, max_rounds=6, k_max=256):
     """Sparse exact W2 with dual certificate.  Returns (value, W2Info) or (None, info)."""
-    from ._ssp import hub_potentials, solve_sparse_transport
+    from ._ssp import solve_sparse_transport
 
     n, m = a.shape[0], b.shape[0]
     dA, dB = _diag_cost(a), _diag_cost(b)
@@ -216,7 +216,10 @@ def _w2_sparse(a, b, k=16, rtol=1e-11, max_rounds=8, k_max=128, recentre=True):
             # the row potential; this restores the reduced-cost conditions exactly.
             rc = cost + piS[rows] - piT[cols]
             neg = (rc < 0.0) & (mateA[rows] != cols)
-            if neg.any():
+            n_free = np.unique(rows[neg]).size
+            if n_free > 0.05 * n:
+                warm = False  # many changes: a cold start (column reduction) is faster
+            elif n_free:
                 lift = np.zeros(n)
                 np.maximum.at(lift, rows[neg], -rc[neg])
                 fr = np.flatnonzero(lift > 0.0)
@@ -226,8 +229,6 @@ def _w2_sparse(a, b, k=16, rtol=1e-11, max_rounds=8, k_max=128, recentre=True):
                 piS[fr] += lift[fr]
         n_aug, f = solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm)
         state[5][0] = f
-        if f > 0 and recentre:
-            hub_potentials(n, m, indptr, indices, cost, dA, dB, state, f)
         warm = True
         info.rounds = rnd
         info.n_candidates = int(indices.size)
@@ -271,7 +272,7 @@ def wasserstein(
     b,
     *,
     method: str = "auto",
-    k: int = 16,
+    k: int = 32,
     rtol: float = 1e-11,
     small: int = 300,
     return_info: bool = False,

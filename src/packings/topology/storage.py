@@ -1,0 +1,88 @@
+"""Storage helpers (the only I/O in this package): HDF5 groups and tidy tables."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from .analysis import DIMS, FrameTopology, frame_distances
+
+__all__ = ["write_diagrams", "read_diagrams", "measures_table", "distances_table"]
+
+_CONVENTION = (
+    "rows (birth, death), birth > death, force filtration from above; "
+    "never-dying classes have death = 0; zero-length pairs dropped"
+)
+
+
+def write_diagrams(group, topo: FrameTopology, **attrs) -> None:
+    """Write a frame's diagrams into an h5py group: ``<network>/beta<d>`` float64
+    datasets (shape (k, 2)) with attributes; skipped networks get a subgroup whose
+    ``skipped`` attribute holds the reason.  Extra ``attrs`` go on ``group``."""
+    for k, v in attrs.items():
+        group.attrs[k] = v
+    group.attrs["mu"] = topo.mu
+    group.attrs["flag_complex"] = topo.flag
+    if topo.n_particles is not None:
+        group.attrs["n_particles"] = int(topo.n_particles)
+    for name, net in topo.networks.items():
+        g = group.require_group(name)
+        if not net.exists:
+            g.attrs["skipped"] = net.skipped
+            continue
+        for d in DIMS:
+            arr = topo.diagrams[name][d]
+            ds = g.create_dataset(f"beta{d}", data=np.asarray(arr, dtype=np.float64))
+            ds.attrs["dim"] = d
+            ds.attrs["columns"] = "birth,death"
+            ds.attrs["convention"] = _CONVENTION
+
+
+def read_diagrams(group) -> tuple[dict[str, dict[int, np.ndarray]], dict[str, str]]:
+    """Inverse of :func:`write_diagrams`: ``(diagrams, skipped)``."""
+    dg, skipped = {}, {}
+    for name in group:
+        g = group[name]
+        if "skipped" in g.attrs:
+            skipped[name] = str(g.attrs["skipped"])
+            continue
+        dg[name] = {d: np.asarray(g[f"beta{d}"][()], dtype=np.float64) for d in DIMS}
+    return dg, skipped
+
+
+def measures_table(frames, **metadata) -> pd.DataFrame:
+    """Tidy table of measures.  ``frames``: mapping or iterable of (frame, FrameTopology).
+    One row per frame x existing network x dim; ``metadata`` (e.g. mu, rate, p, phi)
+    become constant columns, or per-frame columns when given as a mapping frame->value."""
+    items = frames.items() if hasattr(frames, "items") else frames
+    rows = []
+    for frame, topo in items:
+        for name, per_dim in topo.measures.items():
+            for d, m in per_dim.items():
+                rows.append({"frame": frame, "network": name, "dim": d, **m.as_dict()})
+    cols = ["frame", "network", "dim", "n_generators", "total_persistence", "mean_lifespan",
+            "n_generators_per_particle", "total_persistence_per_particle"]
+    df = pd.DataFrame(rows, columns=cols)
+    return _add_meta(df, metadata, "frame")
+
+
+def distances_table(frames, **metadata) -> pd.DataFrame:
+    """W2 and bottleneck between consecutive frames (in the given order): columns
+    frame_a, frame_b, network, dim, w2, bottleneck (+ metadata).  Pairs where a network
+    is skipped in either frame are left out."""
+    items = list(frames.items() if hasattr(frames, "items") else frames)
+    rows = []
+    for (fa, ta), (fb, tb) in zip(items[:-1], items[1:], strict=True):
+        for rec in frame_distances(ta, tb):
+            if rec.get("skipped"):
+                continue
+            rows.append({"frame_a": fa, "frame_b": fb, **rec})
+    cols = ["frame_a", "frame_b", "network", "dim", "w2", "bottleneck"]
+    df = pd.DataFrame(rows, columns=cols)
+    return _add_meta(df, metadata, "frame_b")
+
+
+def _add_meta(df, metadata, key):
+    for k, v in metadata.items():
+        df[k] = df[key].map(v) if hasattr(v, "get") else v
+    return df
