@@ -1,0 +1,200 @@
+"""Engine mechanics: contact detection, determinism, restarts, effect specialisation."""
+
+import numpy as np
+import pytest
+from dem_helpers import copy_state, packing, run, scene
+
+from packings.dem import neighbors as nbr
+from packings.dem.engine import MemorySink, NumericalError, Simulation, State, run_protocol
+from packings.dem.prepare import random_placement
+
+
+@pytest.fixture(scope="module")
+def dense():
+    return packing(n=300, phi=0.66, seed=21)
+
+
+def _list_contacts(sim):
+    fr = sim.frame(0, "test")
+    return {tuple(p) for p in fr["pairs"].tolist()}
+
+
+@pytest.mark.parametrize("n, box", [(40, 3.2), (12, 3.1), (300, None), (2, 3.05)])
+def test_cell_list_finds_exactly_the_brute_force_contacts(n, box):
+    rng = np.random.default_rng(n)
+    if box is None:
+        st = packing(n=n, phi=0.64, seed=1)
+    else:
+        d = rng.uniform(0.5, 1.5, n)
+        st = State(x=rng.uniform(0, box, (n, 3)), v=np.zeros((n, 3)), d=d, box=box, box0=box)
+    sim = Simulation(scene(), st)
+    assert _list_contacts(sim) == nbr.brute_force_contacts(st.x, 0.5 * st.d, st.box)
+    # also after motion across the periodic boundary and list rebuilds
+    st.v[:] = rng.normal(scale=0.5, size=st.v.shape)
+    for _ in range(40):
+        sim.step(0.0)
+    assert _list_contacts(sim) == nbr.brute_force_contacts(st.x, 0.5 * st.d, st.box)
+
+
+def test_box_too_small_is_refused():
+    st = State(x=np.zeros((2, 3)) + [[0.1, 0, 0], [1.0, 0, 0]], v=np.zeros((2, 3)),
+               d=np.array([1.5, 1.5]), box=2.9, box0=2.9)
+    with pytest.raises(NumericalError, match="twice the largest diameter"):
+        Simulation(scene(), st)
+
+
+def _compress(st, threads, mu=0.3, steps=3000):
+    sc = scene(contact={"mu": mu}, background={"gamma_b": 0.0025, "gamma_br": 0.0005})
+    sim = Simulation(sc, st, threads=threads)
+    for _ in range(steps):
+        sim.step(1e-4)
+    return sim
+
+
+def test_one_and_two_threads_give_identical_bits(dense):
+    a = _compress(copy_state(dense), threads=1)
+    b = _compress(copy_state(dense), threads=2)
+    import numba
+
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    for name in ("x", "v"):
+        assert np.array_equal(getattr(a.state, name), getattr(b.state, name))
+    assert np.array_equal(a.w, b.w)
+    assert np.array_equal(a.export_state().springs, b.export_state().springs)
+
+
+def test_restart_from_frame_is_bit_exact(dense, tmp_path):
+    from packings.io import HDF5Sink, state_from_frame
+    from packings.dem.engine import SERIES_COLUMNS
+
+    sc = scene(contact={"mu": 0.1}, background={"gamma_b": 0.0025, "gamma_br": 0.0005})
+    proto = [{"strain_rate": 1e-4, "until": {"steps": 800}}]
+    # uninterrupted 2T
+    st_full = copy_state(dense)
+    sim_full, _ = run(sc, st_full, [{"strain_rate": 1e-4, "until": {"steps": 1600}}])
+    # T, written to a file, restarted, T
+    path = tmp_path / "half.h5"
+    sim_a = Simulation(sc, copy_state(dense))
+    sink = HDF5Sink(path, SERIES_COLUMNS)
+    sink.start({"effects": dict(sim_a.effects)}, dense.d)
+    run_protocol(sim_a, proto, {}, sink)
+    sink.close()
+    restored, effects = state_from_frame(path, -1)
+    assert dict(effects) == dict(sim_a.effects)
+    sim_b, _ = run(sc, restored, proto)
+    assert sim_b.state.step == sim_full.state.step == dense.step + 1600
+    assert np.array_equal(sim_b.state.x, sim_full.state.x)
+    assert np.array_equal(sim_b.state.v, sim_full.state.v)
+    assert np.array_equal(sim_b.w, sim_full.w)
+    assert sim_b.state.box == sim_full.state.box
+    fa, fb = sim_b.export_state(), sim_full.export_state()
+    assert np.array_equal(fa.pairs, fb.pairs) and np.array_equal(fa.springs, fb.springs)
+
+
+def test_frames_round_trip_every_bit(dense, tmp_path):
+    from packings.dem.engine import SERIES_COLUMNS
+    from packings.io import HDF5Sink, read_frame, read_series
+
+    sc = scene(contact={"mu": 0.5}, background={"gamma_b": 0.0025})
+    sim = Simulation(sc, copy_state(dense))
+    mem = MemorySink()
+    path = tmp_path / "run.h5"
+    sink = HDF5Sink(path, SERIES_COLUMNS)
+
+    class Tee:
+        def start(self, m, d):
+            mem.start(m, d)
+            sink.start(m, d)
+
+        def series(self, r):
+            mem.series(r)
+            sink.series(r)
+
+        def frame(self, f):
+            mem.frame(f)
+            sink.frame(f)
+
+    tee = Tee()
+    tee.start({"effects": dict(sim.effects)}, dense.d)
+    run_protocol(sim, [{"strain_rate": 1e-4, "until": {"steps": 300}}],
+                 {"series_every": {"steps": 50}, "frames_every": {"steps": 100}}, tee)
+    sink.close()
+    series = read_series(path)
+    for col in ("t", "L", "phi", "p", "ek", "er", "ep_n", "ep_t", "ea", "c", "p_slide"):
+        assert np.array_equal(series[col].to_numpy(), [r[col] for r in mem.rows])
+    assert len(mem.frames) == 4
+    for k in (0, -1, 2):
+        fr, ref = read_frame(path, k), mem.frames[k]
+        for name in ("x", "v", "omega", "force", "torque"):
+            assert np.array_equal(fr[name], ref[name])
+        assert fr["L"] == ref["L"] and fr["t"] == ref["t"]
+        con = fr["contacts"]
+        assert np.array_equal(con[["i", "j"]].to_numpy(), ref["pairs"])
+        assert np.array_equal(con["fn"].to_numpy(), ref["fn"])
+        assert np.array_equal(con[["ftx", "fty", "ftz"]].to_numpy(), ref["ft"])
+    with pytest.raises(IndexError, match="out of range.*4 frame"):
+        read_frame(path, 4)
+
+
+def test_specialised_kernels_equal_general_kernel_with_zero_coefficients(dense):
+    general = {"tangential": "coulomb_spring", "tangential_damping": "viscous",
+               "friction": "coulomb", "rotational_drag": "linear", "background_drag": "linear",
+               "normal_damping": "viscous"}
+    cases = [
+        # mu = 0: the frictionless kernel has no spring, no rotation
+        ({"mu": 0.0}, {"gamma_b": 0.0025, "gamma_br": 0.0005}),
+        # gamma_n = 0: no normal dashpot; gamma_b = 0: no drag
+        ({"mu": 0.2, "gamma_n": 0.0}, {"gamma_b": 0.0, "gamma_br": 0.0005}),
+    ]
+    for contact, background in cases:
+        special = scene(contact=contact, background=background)
+        full = scene(contact=contact, background=background, effects=general)
+        assert special.effects != full.effects
+        a = Simulation(special, copy_state(dense))
+        b = Simulation(full, copy_state(dense))
+        for _ in range(1500):
+            a.step(1e-4)
+            b.step(1e-4)
+        assert np.allclose(a.state.x, b.state.x, rtol=0, atol=1e-12)
+        assert np.allclose(a.state.v, b.state.v, rtol=0, atol=1e-14)
+    frictionless = Simulation(scene(contact={"mu": 0.0}), copy_state(dense))
+    assert not frictionless.history and not frictionless.rotation
+    assert frictionless.hist.size == 0 and frictionless.w.size == 0
+
+
+def test_coulomb_limit_never_exceeded(dense):
+    for mu in (1e-4, 0.1, 1.0):
+        sc = scene(contact={"mu": mu}, background={"gamma_b": 0.0025, "gamma_br": 0.0005})
+        sim, sink = run(sc, copy_state(dense), [{"strain_rate": 3e-4, "until": {"steps": 1500}}],
+                        {"frames_every": {"steps": 100}})
+        for fr in sink.frames:
+            ft = np.linalg.norm(fr["ft"], axis=1)
+            limit = mu * np.maximum(fr["fn"], 0.0)
+            # f_t is recovered from the stored pair force as f - (f.n) n: that split costs a few
+            # ulps of |f_n|, the only slack allowed here
+            roundoff = 8 * np.finfo(float).eps * np.abs(fr["fn"])
+            assert np.all(ft <= limit + roundoff)
+            at_limit = np.abs(ft - limit) <= 1e-9 * limit + roundoff
+            assert np.all(fr["sliding"][~at_limit] == False)  # noqa: E712
+
+
+def test_jamming_fraction_falls_as_friction_grows():
+    st0 = random_placement(400, 0.5, 1.5, 0.3, 5)
+    phis = {}
+    for mu in (0.0, 1.0):
+        sc = scene(contact={"mu": mu}, background={"gamma_b": 0.0025, "gamma_br": 0.0005})
+        st = copy_state(st0)
+        sim = Simulation(sc, st)
+        run_protocol(sim, [{"strain_rate": 3e-3, "until": {"phi": 0.5}},
+                           {"strain_rate": 3e-4, "until": {"pressure": 2e-3}}], {}, None)
+        phis[mu] = st.phi()
+    assert phis[1.0] < phis[0.0] - 0.03, phis
+
+
+def test_nan_in_state_is_reported_with_particle_and_step(dense):
+    st = copy_state(dense)
+    st.v[17, 1] = np.nan
+    sim = Simulation(scene(), st)
+    sim.step(0.0)
+    with pytest.raises(NumericalError, match="particle 17 at step"):
+        sim.check_finite()
