@@ -9,8 +9,13 @@ This is the (n+1) x (m+1) transport form of the usual (n+m) x (n+m) augmented
 assignment problem (all diagonal copies merged into one node on each side), so the
 diagonal needs two dual variables instead of n + m.
 
-Reduced cost of a residual arc u -> v:  c(u, v) + pi(u) - pi(v) >= 0 is maintained
-(up to round-off, negative values are clipped to 0 inside Dijkstra).  On return the flow
+Reduced cost of an arc u -> v:  c(u, v) + pi(u) - pi(v) >= 0 is maintained for EVERY
+forward arc, including those carrying flow (unit supplies/demands make capacities
+redundant, so we treat forward arcs as uncapacitated; a second unit could never be
+routed through them on a simple path, but relaxing them keeps flowed arcs tight).  This
+makes (piS, piT) a feasible dual of the uncapacitated LP, not just of the residual
+graph,
+(up to round-off; negative values are clipped to 0 inside Dijkstra).  On return the flow
 is optimal on the candidate graph and (piS, piT) is a dual certificate for it.
 """
 
@@ -158,10 +163,9 @@ def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm):
                 du = key
                 if u < n:
                     pu = piS[u]
-                    mu = mateA[u]
                     for e in range(indptr[u], indptr[u + 1]):
                         j = indices[e]
-                        if j == mu or finT[j]:
+                        if finT[j]:
                             continue
                         rc = cost[e] + pu - piT[j]
                         if rc < 0.0:
@@ -175,7 +179,7 @@ def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm):
                             predT[j] = u
                             predC[j] = cost[e]
                             size = _hpush(hk, hv, size, nd, nS + j)
-                    if mu != m and not finT[m]:
+                    if not finT[m]:
                         rc = dA[u] + pu - piT[m]
                         if rc < 0.0:
                             rc = 0.0
@@ -191,7 +195,7 @@ def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm):
                 else:  # DS
                     pu = piS[n]
                     for j in range(m):
-                        if mateB[j] == n or finT[j]:
+                        if finT[j]:
                             continue
                         rc = dB[j] + pu - piT[j]
                         if rc < 0.0:

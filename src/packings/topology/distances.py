@@ -122,7 +122,8 @@ def _csr(n, m, rows, cols, a, b):
 def _is_candidate(rows, idx, indptr, indices):
     from ._ssp import is_candidate
 
-    return is_candidate(rows.astype(np.int64), np.ascontiguousarray(idx, dtype=np.int64), indptr, indices)
+    idx = np.ascontiguousarray(idx, dtype=np.int64)
+    return is_candidate(rows.astype(np.int64), idx, indptr, indices)
 
 
 def _primal_cost(a, b, mateA, mateB, dA, dB):
@@ -144,8 +145,8 @@ def _certify(a, b, piS, piT, indptr, indices, kq0):
     by the last returned lifted value (minus a round-off allowance); rows where that bound
     is not conclusive are queried again with a larger ``kq``.
 
-    Returns (viol, bad_i, bad_j): viol = max(0, -min reduced cost) over all arcs
-    outside the candidate graph, and the violating arcs found."""
+    Returns (row_viol, bad_i, bad_j): row_viol[i] = max(0, -min reduced cost) over the
+    arcs A_i -> B_j outside the candidate graph, and the violating arcs found."""
     from scipy.spatial import cKDTree
 
     n, m = a.shape[0], b.shape[0]
@@ -160,7 +161,7 @@ def _certify(a, b, piS, piT, indptr, indices, kq0):
     noise = 1e-12 * scale
     rows = np.arange(n)
     kq = min(kq0, m)
-    worst = 0.0
+    row_viol = np.zeros(n)
     bad_i, bad_j = [], []
     while rows.size:
         dist, idx = tree.query(q[rows], k=kq)
@@ -171,7 +172,7 @@ def _certify(a, b, piS, piT, indptr, indices, kq0):
         c = (a[r2, 0] - b[idx, 0]) ** 2 + (a[r2, 1] - b[idx, 1]) ** 2
         rc = c + piS_a[r2] - piT_b[idx]
         rc_nc = np.where(is_cand, np.inf, rc)
-        worst = min(worst, float(rc_nc.min(initial=np.inf)))
+        row_viol[rows] = np.maximum(row_viol[rows], -rc_nc.min(axis=1))
         neg = rc_nc < 0.0
         if neg.any():
             ii, jj = np.nonzero(neg)
@@ -183,11 +184,27 @@ def _certify(a, b, piS, piT, indptr, indices, kq0):
         tail = dist[:, -1] ** 2 - P + piS_a[rows] - noise
         rows = rows[tail < 0.0]
         kq = min(2 * kq, m)
-    viol = max(0.0, -worst)
     if bad_i:
-        return viol, np.concatenate(bad_i), np.concatenate(bad_j)
+        return row_viol, np.concatenate(bad_i), np.concatenate(bad_j)
     e = np.zeros(0, np.int64)
-    return viol, e, e
+    return row_viol, e, e
+
+
+def _dual_bound(n, m, rows, cols, cost, dA, dB, piS, piT, row_viol):
+    """LP lower bound on the optimal cost (W2^2) from the potentials.
+
+    Dual of the transport problem: maximise sum_v demand(v) piT(v) - sum_u supply(u)
+    piS(u) subject to piT(v) - piS(u) <= c(u, v) on every arc.  Raising piS(u) by the
+    largest violation of u's arcs (candidate, diagonal and non-candidate ones, the latter
+    from the certificate) makes the potentials feasible for the dense problem; the dual
+    objective of that feasible point is a proven lower bound."""
+    viol = row_viol.copy()
+    rc = cost + piS[rows] - piT[cols]
+    np.maximum.at(viol, rows, -rc)
+    viol = np.maximum(viol, -(dA + piS[:n] - piT[m]))
+    v_ds = max(0.0, float(np.max(-(dB + piS[n] - piT[:m]))), -(piS[n] - piT[m]))
+    dual = math.fsum(piT[:m].tolist()) + n * piT[m] - math.fsum(piS[:n].tolist()) - m * piS[n]
+    return dual - math.fsum(np.maximum(viol, 0.0).tolist()) - m * v_ds
 
 
 def _w2_sparse(a, b, k=32, rtol=1e-11, max_rounds=6, k_max=256):
@@ -234,14 +251,12 @@ def _w2_sparse(a, b, k=32, rtol=1e-11, max_rounds=6, k_max=256):
         info.n_candidates = int(indices.size)
         info.n_augmentations += int(n_aug)
         total = _primal_cost(a, b, mateA, mateB, dA, dB)
-        deg = int(np.diff(indptr).max())
-        viol, bi, bj = _certify(a, b, piS, piT, indptr, indices, KQ0)
-        # an optimal flow uses at most min(n, m) A->B arcs, each with reduced cost
-        # >= -viol, so  optimum >= total - min(n, m) * viol
-        gap = min(n, m) * viol
+        row_viol, bi, bj = _certify(a, b, piS, piT, indptr, indices, KQ0)
+        lower = _dual_bound(n, m, rows, cols, cost, dA, dB, piS, piT, row_viol)
+        gap = max(total - lower, 0.0)
         if gap <= rtol * total:
             info.value = math.sqrt(total)
-            info.gap_bound = gap
+            info.gap_bound = float(gap)
             info.lower_bound = math.sqrt(max(total - gap, 0.0))
             return info.value, info
         bad_rows = np.unique(bi)
