@@ -59,9 +59,10 @@ def coulomb_limit(ftx, fty, ftz, fdx, fdy, fdz, fn, mu, kt):
     spring displacement consistent with it when sliding (s = -(f - f_d)/k_t), and a sliding flag.
     """
     limit = mu * fn if fn > 0.0 else 0.0
-    mag = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
-    if mag <= limit:
+    mag2 = ftx * ftx + fty * fty + ftz * ftz
+    if mag2 <= limit * limit:
         return ftx, fty, ftz, False, 0.0, 0.0, 0.0
+    mag = math.sqrt(mag2)
     if mag > 0.0:
         scale = limit / mag
     else:

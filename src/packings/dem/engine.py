@@ -292,6 +292,8 @@ class Simulation:
         self.disp2 = np.zeros(n)
         self.counts = np.zeros(n, dtype=np.int64)
         self.rebuilds = 0
+        self.clock = np.array([state.t, state.strain, state.box, state.box0, state.box, state.step],
+                              dtype=np.float64)
         self._build(initial=True)
         if state.pairs is not None and self.history and len(state.pairs):
             missing = load_springs(
@@ -337,6 +339,7 @@ class Simulation:
             self.tpi = self.tpj = np.zeros((0, 3))
         self.sref = st.x / st.box
         self.box_ref = st.box
+        self.clock[4] = st.box
         self.rebuilds += 0 if initial else 1
 
     def _list_valid(self) -> bool:
@@ -354,31 +357,44 @@ class Simulation:
                         self.rk, self.fpair, self.tpi, self.tpj, self.vir, self.force,
                         self.torque, self.virp, self.prm, dt)
 
+    def _sync_state(self) -> None:
+        st, c = self.state, self.clock
+        st.t, st.strain, st.box, st.step = float(c[0]), float(c[1]), float(c[2]), int(c[5])
+
+    def advance(self, nsteps: int, erate: float, p_target: float = 0.0) -> tuple[int, int]:
+        """Up to `nsteps` velocity-Verlet steps at true strain rate `erate` (positive
+        compresses), in compiled code. Stops early (status 2) at the first step whose pressure
+        reaches `p_target` > 0. Returns (steps done, status)."""
+        k = self.kernels
+        done = 0
+        while done < nsteps:
+            n_done, status = k.advance(
+                nsteps - done, erate, p_target, self.clock, self.state.x, self.state.v, self.w,
+                self.rad, self.mass, self.inv_m, self.inv_i, self.force, self.torque, self.sref,
+                self.disp2, self.nstart, self.nj, self.rstart, self.rk, self.hist, self.slide,
+                self.fpair, self.tpi, self.tpj, self.vir, self.virp, self.prm, self.dt,
+                self.d_max, self.skin_eff)
+            done += n_done
+            self._sync_state()
+            if status == 1:  # the list expired before this step's forces: rebuild, then forces
+                self._check_box(self.state.box)
+                self._build()
+                self._forces(erate, self.dt)
+                if p_target > 0.0 and sum(self.pressure()) >= p_target:
+                    return done, 2
+            elif status == 2:
+                return done, 2
+        return done, 0
+
     def step(self, erate: float) -> None:
-        """One velocity-Verlet step at true strain rate `erate` (positive compresses)."""
-        st = self.state
-        dt = self.dt
-        strain = st.strain + erate * dt
-        box_new = st.box0 * math.exp(-strain)
-        scale = box_new / st.box
-        self.kernels.kick_drift(st.x, st.v, self.w, self.inv_m, self.inv_i, self.force,
-                                self.torque, dt, scale, box_new, self.sref, self.disp2)
-        st.box = box_new
-        st.strain = strain
-        st.t += dt
-        st.step += 1
-        if not self._list_valid():
-            self._check_box(st.box)
-            self._build()
-        self._forces(erate, dt)
+        """One velocity-Verlet step at true strain rate `erate`."""
+        self.advance(1, erate)
 
     # ---------------------------------------------------------------------------------------
     def pressure(self) -> tuple[float, float]:
         st = self.state
-        vol = st.box**3
-        p_contact = float(self.virp.sum()) / (3.0 * vol)
-        p_kinetic = float(np.sum(self.mass * np.einsum("ij,ij->i", st.v, st.v))) / (3.0 * vol)
-        return p_contact, p_kinetic
+        p_contact, p_kinetic = self.kernels.pressure_parts(self.virp, self.mass, st.v, st.box)
+        return float(p_contact), float(p_kinetic)
 
     def observe(self, erate: float, stage: int) -> dict:
         """Series row: energies, pressure, coordination, sliding fraction."""
@@ -392,8 +408,7 @@ class Simulation:
         er = 0.5 * float(np.sum(self.inertia * np.einsum("ij,ij->i", self.w, self.w))) \
             if self.rotation else 0.0
         vol = st.box**3
-        p_contact = float(self.virp.sum()) / (3.0 * vol)
-        p_kinetic = 2.0 * ek / (3.0 * vol)
+        p_contact, p_kinetic = self.pressure()
         n = st.n
         rattlers = int(np.count_nonzero(self.counts < 4))
         c = 2.0 * m / n
@@ -528,21 +543,33 @@ def run_protocol(sim: Simulation, protocol: list[dict], output: dict, sink: Sink
                 sink.frame(sim.frame(idx, "start"))
         progress.begin(st.step)
         done_in_stage = 0
+        p_target = float(target) if kind == "pressure" else 0.0
+        chunk_cap = 4096
         while True:
             if n_steps is not None and done_in_stage >= n_steps:
                 break
-            sim.step(erate)
-            done_in_stage += 1
-            if kind == "pressure":
-                p_c, p_k = sim.pressure()
-                if p_c + p_k >= target:
-                    break
+            chunk = chunk_cap
+            if n_steps is not None:
+                chunk = min(chunk, n_steps - done_in_stage)
+            for every in (every_series, every_frame):
+                if sink is not None and every:
+                    chunk = min(chunk, every - done_in_stage % every)
+            t_chunk = time.perf_counter()
+            done, status = sim.advance(chunk, erate, p_target)
+            done_in_stage += done
+            if status == 2:
+                break
             if sink is not None:
                 if every_series and done_in_stage % every_series == 0:
                     sink.series(sim.observe(erate, idx))
                 if every_frame and done_in_stage % every_frame == 0:
                     sink.frame(sim.frame(idx, "interval"))
-            if progress.enabled and done_in_stage % 64 == 0:
+            if progress.enabled:
+                # keep chunks near a tenth of the progress interval
+                spent = time.perf_counter() - t_chunk
+                if spent > 0 and done == chunk:
+                    chunk_cap = int(min(max(64, chunk_cap * 0.1 * progress.every_s / spent),
+                                        1 << 20))
                 frac = done_in_stage / n_steps if n_steps else None
                 progress.maybe(sim, idx, frac)
         sim.check_finite()

@@ -24,7 +24,7 @@ from types import ModuleType
 
 from packings.dem import effects as fx
 
-KERNEL_API_VERSION = "3"
+KERNEL_API_VERSION = "4"
 
 
 def cache_dir() -> Path:
@@ -56,6 +56,14 @@ class KernelSet:
     @property
     def kick_drift(self):
         return self.module.kick_drift
+
+    @property
+    def advance(self):
+        return self.module.advance
+
+    @property
+    def pressure_parts(self):
+        return self.module.pressure_parts
 
     def pack_params(self, values: dict[str, float]):
         import numpy as np
@@ -166,12 +174,18 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
         L.append("            sx = hist[k, 0]; sy = hist[k, 1]; sz = hist[k, 2]")
         L.append("            # keep the stored spring in the current tangent plane, length kept")
         L.append("            s2 = sx * sx + sy * sy + sz * sz")
-        L.append("            if s2 > 0.0:")
-        L.append("                sn = sx * nx + sy * ny + sz * nz")
+        L.append("            sn = sx * nx + sy * ny + sz * nz")
+        L.append("            if sn != 0.0:")
         L.append("                px = sx - sn * nx; py = sy - sn * ny; pz = sz - sn * nz")
         L.append("                p2 = px * px + py * py + pz * pz")
         L.append("                if p2 > 0.0:")
-        L.append("                    sc = math.sqrt(s2 / p2)")
+        L.append("                    q = sn * sn / s2")
+        L.append("                    if q < 1e-6:")
+        L.append("                        # sqrt(1/(1-q)) to round-off: the normal turns by a")
+        L.append("                        # tiny angle per step, so this is the common branch")
+        L.append("                        sc = 1.0 + q * (0.5 + 0.375 * q)")
+        L.append("                    else:")
+        L.append("                        sc = math.sqrt(s2 / p2)")
         L.append("                    sx = px * sc; sy = py * sc; sz = pz * sc")
         L.append("                else:")
         L.append("                    sx = 0.0; sy = 0.0; sz = 0.0")
@@ -277,6 +291,54 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
         L.append("        w[i, 0] += c * torque[i, 0]")
         L.append("        w[i, 1] += c * torque[i, 1]")
         L.append("        w[i, 2] += c * torque[i, 2]")
+    L.append("")
+
+    # ---- many steps in compiled code: returns at a list expiry or a pressure crossing -----------
+    L.append("@nb.njit(cache=True, error_model='numpy')")
+    L.append(
+        "def advance(nsteps, erate, p_target, clock, x, v, w, rad, mass, inv_m, inv_i, force, "
+        "torque, sref, disp2, nstart, nj, rstart, rk, hist, slide, fpair, tpi, tpj, vir, virp, "
+        "prm, dt, d_max, skin):"
+    )
+    L.append('    """Up to nsteps steps. clock = [t, strain, box, box0, box_ref, step].')
+    L.append("    Returns (steps done, status): 0 done, 1 list expired (forces of the last step")
+    L.append('    not yet computed), 2 pressure reached p_target (> 0)."""')
+    L.append("    for s in range(nsteps):")
+    L.append("        strain = clock[1] + erate * dt")
+    L.append("        box_new = clock[3] * math.exp(-strain)")
+    L.append("        scale = box_new / clock[2]")
+    L.append("        kick_drift(x, v, w, inv_m, inv_i, force, torque, dt, scale, box_new, sref, disp2)")
+    L.append("        clock[0] += dt")
+    L.append("        clock[1] = strain")
+    L.append("        clock[2] = box_new")
+    L.append("        clock[5] += 1.0")
+    L.append("        worst = 0.0")
+    L.append("        for i in range(disp2.shape[0]):")
+    L.append("            if disp2[i] > worst:")
+    L.append("                worst = disp2[i]")
+    L.append("        moved = box_new * math.sqrt(worst)")
+    L.append("        if (box_new / clock[4]) * (d_max + skin) - 2.0 * moved < d_max:")
+    L.append("            return s + 1, 1")
+    L.append("        pair_forces(x, v, w, rad, box_new, erate, dt, nstart, nj, hist, slide, fpair, "
+             "tpi, tpj, vir, prm)")
+    L.append("        finish_forces(v, w, rad, inv_m, inv_i, nstart, rstart, rk, fpair, tpi, tpj, "
+             "vir, force, torque, virp, prm, dt)")
+    L.append("        if p_target > 0.0:")
+    L.append("            pc, pk = pressure_parts(virp, mass, v, box_new)")
+    L.append("            if pc + pk >= p_target:")
+    L.append("                return s + 1, 2")
+    L.append("    return nsteps, 0")
+    L.append("")
+    L.append("@nb.njit(cache=True, error_model='numpy')")
+    L.append("def pressure_parts(virp, mass, v, box):")
+    L.append('    """Contact (virial) and kinetic parts of the pressure, summed in index order."""')
+    L.append("    sv = 0.0")
+    L.append("    sk = 0.0")
+    L.append("    for i in range(virp.shape[0]):")
+    L.append("        sv += virp[i]")
+    L.append("        sk += mass[i] * (v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] + v[i, 2] * v[i, 2])")
+    L.append("    vol3 = 3.0 * box * box * box")
+    L.append("    return sv / vol3, sk / vol3")
     L.append("")
     return "\n".join(L) + "\n", tuple(params)
 

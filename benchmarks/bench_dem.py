@@ -1,0 +1,138 @@
+"""DEM throughput: particle-steps per second on a jammed packing (phi ~ 0.70).
+
+    python benchmarks/bench_dem.py                 # N = 4096, mu = 0 and 0.1, 1 and 2 threads
+    python benchmarks/bench_dem.py --scaling       # cost per particle-step for N = 1e3 ... 1e6
+    python benchmarks/bench_dem.py --quick         # smaller, for a smoke check
+
+Prints numbers (and ratios against the mu = 0.1 single-thread baseline measured in the same run);
+it asserts nothing. Jammed states are prepared once and cached under benchmarks/.cache/.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import sys
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from packings.dem.engine import Simulation, State, run_protocol
+from packings.dem.prepare import random_placement
+from packings.dem.scene import load_scene
+
+CACHE = Path(__file__).resolve().parent / ".cache"
+
+
+def make_scene(mu: float):
+    return load_scene({
+        "box": {"length": 10.0},
+        "initial": {"file": "unused.csv"},
+        "contact": {"kn": 1.0, "gamma_n": 0.025, "kt": 0.2, "gamma_t": 0.005, "mu": mu},
+        "background": {"gamma_b": 0.0025, "gamma_br": 0.0005},
+        "time_step": {"fraction_of_tc": 0.02},
+        "protocol": [{"strain_rate": 0.0, "until": {"steps": 1}}],
+    })
+
+
+def jammed_state(n: int, phi: float = 0.70, seed: int = 1) -> State:
+    CACHE.mkdir(exist_ok=True)
+    path = CACHE / f"jammed_n{n}_phi{phi}_s{seed}.npz"
+    if path.exists():
+        z = np.load(path)
+        return State(x=z["x"], v=z["v"], d=z["d"], box=float(z["box"]), box0=float(z["box"]))
+    t0 = time.perf_counter()
+    st = random_placement(n, 0.5, 1.5, 0.3, seed)
+    sim = Simulation(make_scene(0.0), st)
+    run_protocol(sim, [{"strain_rate": 3e-3, "until": {"phi": 0.6}},
+                       {"strain_rate": 1e-3, "until": {"phi": phi}},
+                       {"strain_rate": 0.0, "until": {"duration": 50.0}}], {}, None)
+    np.savez(path, x=st.x, v=st.v, d=st.d, box=st.box)
+    print(f"# prepared N={n} phi={st.phi():.4f} in {time.perf_counter() - t0:.1f} s",
+          file=sys.stderr)
+    return State(x=st.x.copy(), v=st.v.copy(), d=st.d.copy(), box=st.box, box0=st.box)
+
+
+def throughput(state: State, mu: float, threads: int, steps: int, rate: float = 1e-6):
+    numba.set_num_threads(threads)
+    st = State(x=state.x.copy(), v=state.v.copy(), d=state.d, box=state.box, box0=state.box0)
+    t0 = time.perf_counter()
+    sim = Simulation(make_scene(mu), st)
+    for _ in range(20):  # warm-up (and compile, cached on disk after the first run)
+        sim.step(rate)
+    setup = time.perf_counter() - t0
+    c0 = time.process_time()
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        sim.step(rate)
+    wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0
+    return {"n": st.n, "mu": mu, "threads": threads, "steps": steps,
+            "wall_s": wall, "cpu_s": cpu, "setup_s": setup,
+            "particle_steps_per_s": st.n * steps / wall,
+            "ns_per_particle_step": 1e9 * wall / (st.n * steps),
+            "pairs_per_particle": sim.nj.shape[0] / st.n, "rebuilds": sim.rebuilds}
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--n", type=int, default=4096)
+    ap.add_argument("--steps", type=int, default=2000)
+    ap.add_argument("--scaling", action="store_true")
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--json", type=Path, default=None, help="also write the rows here")
+    args = ap.parse_args()
+    rows = []
+    max_threads = min(2, numba.config.NUMBA_NUM_THREADS)
+    t0 = time.perf_counter()
+    from packings.dem.kernels import compile_kernels
+
+    for mu in (0.0, 0.1):
+        compile_kernels(make_scene(mu).effects)
+    print(f"# kernel import/compile: {time.perf_counter() - t0:.2f} s (cached on disk after "
+          "the first run)")
+    if args.scaling:
+        sizes = [1000, 4096, 32768, 262144, 1000000] if not args.quick else [1000, 8000]
+        for n in sizes:
+            st = jammed_state(n)
+            steps = max(20, int(2e7 / n)) if not args.quick else 200
+            rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+            row = throughput(st, 0.1, 1, steps)
+            row["max_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+            row["rss_growth_mb"] = (row["max_rss_mb"] * 1024 - rss0) / 1024
+            rows.append(row)
+            print(f"N={n:>8d} mu=0.1 1 thread: {row['ns_per_particle_step']:.1f} ns/particle-step"
+                  f"  {row['particle_steps_per_s']:.3g} particle-steps/s"
+                  f"  max RSS {row['max_rss_mb']:.0f} MB", flush=True)
+        base = rows[0]["ns_per_particle_step"]
+        for r in rows:
+            print(f"  N={r['n']:>8d}: cost ratio vs N={rows[0]['n']}: "
+                  f"{r['ns_per_particle_step'] / base:.2f}")
+    else:
+        n = 1000 if args.quick else args.n
+        st = jammed_state(n)
+        steps = 300 if args.quick else args.steps
+        for mu in (0.1, 0.0):
+            for threads in sorted({1, max_threads}):
+                row = throughput(st, mu, threads, steps)
+                rows.append(row)
+                print(f"N={n} phi={st.phi():.3f} mu={mu:<4} threads={threads}: "
+                      f"{row['particle_steps_per_s']:.3g} particle-steps/s "
+                      f"({row['ns_per_particle_step']:.0f} ns), cpu/wall "
+                      f"{row['cpu_s'] / row['wall_s']:.2f}, pairs/particle "
+                      f"{row['pairs_per_particle']:.1f}", flush=True)
+        base = rows[0]["particle_steps_per_s"]
+        for r in rows:
+            print(f"  mu={r['mu']:<4} threads={r['threads']}: x{r['particle_steps_per_s'] / base:.2f}"
+                  " vs mu=0.1, 1 thread")
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=1))
+    print(f"# machine: {os.cpu_count()} cpus; numba {numba.__version__}")
+
+
+if __name__ == "__main__":
+    main()
