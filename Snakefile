@@ -23,9 +23,18 @@ RESULTS = f"results/{config['preset']}"
 
 
 include: "workflow/rules/common.smk"
+include: "workflow/rules/simulate.smk"
+include: "workflow/rules/topology.smk"
+include: "workflow/rules/analysis.smk"
+include: "workflow/rules/figures.smk"
+
+
+report: "workflow/report/workflow.rst"
 
 
 rule all:
+    """Every artefact of the preset: Table 1 and Figs 1-18."""
     input:
         f"{RESULTS}/config.resolved.yaml",
+        ARTEFACTS,
     default_target: True

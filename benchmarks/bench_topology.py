@@ -50,7 +50,15 @@ def bench_w2(size, pot_max, reps=2):
     b_next = diagrams(i2, j2, w2)[1]
     k, l, fk, _ = random_contact_network(n_part, seed=30 + size)
     b_ind = diagrams(k, l, fk)[1]
+    exact = {}
     for kind, b in (("consecutive", b_next), ("independent", b_ind)):
+        if kind == "independent" and len(a) + len(b) > 2 * pot_max:
+            print(
+                f"W2 independent n={len(a):6d}: skipped - unrelated diagrams this large have a "
+                "non-local matching: the sparse solver needs several widening rounds (about "
+                "270 s measured once here) and POT's dense matrix is too large"
+            )
+            continue
         ts, (vs, info) = _best(lambda b=b: wasserstein(a, b, method="sparse", return_info=True), reps)
         line = (
             f"W2 {kind:11} n={len(a):6d} m={len(b):6d}: sparse {ts:8.3f} s "
@@ -66,6 +74,7 @@ def bench_w2(size, pot_max, reps=2):
                 "super-quadratic time (minutes); the sparse value is certified exact"
                 f" (proven lower bound {info.lower_bound:.12g} vs value {vs:.12g})"
             )
+        exact[kind] = vs
         print(line, flush=True)
     # approximate mode: rtol = 1e-3 on W2^2 (W2 within 0.05 %)
     ta, (va, ia) = _best(
@@ -74,7 +83,7 @@ def bench_w2(size, pot_max, reps=2):
     print(
         f"W2 approx rtol=1e-3 k=16  n={len(a):6d}: {ta:8.3f} s  value {va:.10g}  "
         f"proven rel. error <= {(va - ia.lower_bound) / va:.1e}  "
-        f"actual vs exact {abs(va - vs) / vs if kind else 0:.1e}",
+        f"actual vs exact {abs(va - exact['consecutive']) / exact['consecutive']:.1e}",
         flush=True,
     )
 

@@ -64,8 +64,8 @@ def test_one_and_two_threads_give_identical_bits(dense):
 
 
 def test_restart_from_frame_is_bit_exact(dense, tmp_path):
-    from packings.io import HDF5Sink, state_from_frame
     from packings.dem.engine import SERIES_COLUMNS
+    from packings.io import HDF5Sink, state_from_frame
 
     sc = scene(contact={"mu": 0.1}, background={"gamma_b": 0.0025, "gamma_br": 0.0005})
     proto = [{"strain_rate": 1e-4, "until": {"steps": 800}}]
@@ -81,6 +81,9 @@ def test_restart_from_frame_is_bit_exact(dense, tmp_path):
     sink.close()
     restored, effects = state_from_frame(path, -1)
     assert dict(effects) == dict(sim_a.effects)
+    assert Simulation(sc, restored).pressure() == \
+        sim_a.pressure()
+    restored, _ = state_from_frame(path, -1)
     sim_b, _ = run(sc, restored, proto)
     assert sim_b.state.step == sim_full.state.step == dense.step + 1600
     assert np.array_equal(sim_b.state.x, sim_full.state.x)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 
 
-
 def _simulate(args) -> int:
     from packings.dem.run import simulate
 

@@ -5,7 +5,8 @@ Layout (all float64 unless noted; units: mean diameter, density 1, k_n = 1):
   /particles/d   diameters (N,)
   /series/<col>  one row per output time (see packings.dem.engine.SERIES_COLUMNS)
   /frames/<x>    per frame: step, t, strain, L, L0, phi, stage, reason; x, v, omega, force,
-                 torque (F, N, 3); contact_start, contact_count (F,) into /contacts
+                 torque (F, N, 3); virial (F, N); contact_start, contact_count (F,) into
+                 /contacts
   /contacts/<x>  concatenated over frames: i, j (int64), fn, ft (M, 3), branch (M, 3),
                  spring (M, 3), sliding (bool)
 The file is opened in SWMR mode after its datasets are created and flushed after every frame,
@@ -77,6 +78,8 @@ class HDF5Sink:
         for name in _FRAME_ARRAYS:
             f.create_dataset(f"frames/{name}", shape=(0, n, 3), maxshape=(None, n, 3),
                              dtype=np.float64, chunks=(1, n, 3))
+        f.create_dataset("frames/virial", shape=(0, n), maxshape=(None, n), dtype=np.float64,
+                         chunks=(1, n))
         for name, (dtype, tail) in _CONTACT_ARRAYS.items():
             f.create_dataset(f"contacts/{name}", shape=(0, *tail), maxshape=(None, *tail),
                              dtype=dtype, chunks=(16384, *tail))
@@ -110,7 +113,7 @@ class HDF5Sink:
         ds = f["frames/reason"]
         ds.resize((idx + 1,))
         ds[idx] = str(fr.get("reason", ""))[:48].encode()
-        for name in _FRAME_ARRAYS:
+        for name in (*_FRAME_ARRAYS, "virial"):
             ds = f[f"frames/{name}"]
             ds.resize((idx + 1, *ds.shape[1:]))
             ds[idx] = fr[name]
@@ -212,6 +215,7 @@ def read_frame(path: str | Path, k: int = -1) -> dict:
         out["reason"] = fr["reason"][idx].decode()
         for name in _FRAME_ARRAYS:
             out[name] = fr[name][idx]
+        out["virial"] = fr["virial"][idx] if "virial" in fr else None
         out["d"] = f["particles/d"][()]
         start = int(fr["contact_start"][idx])
         m = int(fr["contact_count"][idx])
@@ -245,6 +249,7 @@ def state_from_frame(path: str | Path, k: int = -1):
         box=fr["L"], box0=fr["L0"], w=np.ascontiguousarray(fr["omega"]), strain=fr["strain"],
         t=fr["t"], step=int(fr["step"]), force=np.ascontiguousarray(fr["force"]),
         torque=np.ascontiguousarray(fr["torque"]),
+        virial=None if fr["virial"] is None else np.ascontiguousarray(fr["virial"]),
         pairs=con[["i", "j"]].to_numpy(dtype=np.int64),
         springs=con[["sx", "sy", "sz"]].to_numpy(dtype=np.float64),
         sliding=con["sliding"].to_numpy(dtype=bool),

@@ -1,4 +1,21 @@
-# Rules shared by every stage.
+# Shared definitions: labels, run lists, resources.
+from packings import workflow as wf
+
+MUS = wf.mu_labels(config)
+ZOOM_RATE = wf.label(config["zoom"]["strain_rate"])
+ZOOM_RUNS = wf.zoom_runs(config)
+THREADS = int(config["threads"])
+N_PARTICLES = int(config["particles"]["count"])
+
+
+def sim_mem_mb(n=N_PARTICLES):
+    # state + pair arrays + HDF5 buffers: ~2 kB per particle, with a floor
+    return int(max(1000, 2 * n / 1000 * 1000))
+
+
+wildcard_constraints:
+    mu=r"[0-9.e+-]+",
+    rate=r"[0-9.e+-]+",
 
 
 rule resolved_config:

@@ -53,6 +53,7 @@ class State:
     step: int = 0
     force: np.ndarray | None = None
     torque: np.ndarray | None = None
+    virial: np.ndarray | None = None  # (N,) per-particle contact virial sum f_n r
     pairs: np.ndarray | None = None  # (M, 2) contacts carrying a tangential spring
     springs: np.ndarray | None = None  # (M, 3)
     sliding: np.ndarray | None = None  # (M,)
@@ -288,7 +289,7 @@ class Simulation:
         self.skin = float(scene.raw["neighbor"]["skin"])
         self._check_box(state.box)
         self.force = np.zeros((n, 3)) if state.force is None else state.force.copy()
-        self.virp = np.zeros(n)
+        self.virp = np.zeros(n) if state.virial is None else state.virial.copy()
         self.disp2 = np.zeros(n)
         self.counts = np.zeros(n, dtype=np.int64)
         self.rebuilds = 0
@@ -459,6 +460,7 @@ class Simulation:
             "step": st.step, "t": st.t, "strain": st.strain, "L": st.box, "L0": st.box0,
             "stage": stage, "reason": reason, "phi": self.particle_volume / st.box**3,
             "x": st.x, "v": st.v, "omega": w, "force": self.force, "torque": torque,
+            "virial": self.virp,
             "pairs": pairs, "fn": fn, "ft": ft, "branch": branch, "spring": spring,
             "sliding": sliding,
         }
@@ -469,6 +471,7 @@ class Simulation:
         return State(x=st.x.copy(), v=st.v.copy(), d=st.d.copy(), box=st.box, box0=st.box0,
                      w=fr["omega"].copy(), strain=st.strain, t=st.t, step=st.step,
                      force=self.force.copy(), torque=fr["torque"].copy(),
+                     virial=self.virp.copy(),
                      pairs=fr["pairs"], springs=fr["spring"], sliding=fr["sliding"])
 
 

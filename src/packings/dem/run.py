@@ -56,6 +56,7 @@ def initial_state(scene: Scene, threads: int | None = None, log=None) -> State:
             # forces were those of another model: let the new kernel recompute them
             state.force = None
             state.torque = None
+            state.virial = None
         return state
     return prepare_random(scene, threads=threads, log=log)
 

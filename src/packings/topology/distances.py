@@ -207,7 +207,7 @@ def _dual_bound(n, m, rows, cols, cost, dA, dB, piS, piT, row_viol):
     return dual - math.fsum(np.maximum(viol, 0.0).tolist()) - m * v_ds
 
 
-def _w2_sparse(a, b, k=32, rtol=1e-11, max_rounds=6, k_max=256):
+def _w2_sparse(a, b, k=32, rtol=1e-11, max_rounds=6, k_max=256, pot_max=12000):
     """Sparse exact W2 with dual certificate.  Returns (value, W2Info) or (None, info)."""
     from ._ssp import solve_sparse_transport
 
@@ -262,6 +262,10 @@ def _w2_sparse(a, b, k=32, rtol=1e-11, max_rounds=6, k_max=256):
         bad_rows = np.unique(bi)
         n_bad = bad_rows.size
         info.notes.append(f"round {rnd} (k={k}): gap {gap:.3g}, {n_bad} rows violate")
+        if n_bad > 0.02 * n and n + m <= pot_max:
+            # the matching is not local (unrelated diagrams): POT is faster here
+            info.notes.append("non-local matching: falling back to POT")
+            break
         if n_bad > 0.02 * n and 2 * k <= k_max:
             k *= 2
             r2, c2 = _candidates(a, b, k)

@@ -1,0 +1,108 @@
+"""Per-run tables built from run files: frames with their classical measures, topology of every
+frame, and distances between consecutive frames. Orchestration only: the physics and the
+topology live in packings.dem and packings.topology."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pandas as pd
+
+from packings.analysis.contacts import contact_changes
+from packings.io import n_frames, read_frame, read_meta, read_series
+from packings.topology import FrameTopology, distances_table, measures_table, write_diagrams
+
+
+def frame_table(run: str | Path) -> pd.DataFrame:
+    """One row per frame: time, strain, phi, p and energies (from the nearest series row),
+    mean normal and tangential force, contact count, gained/lost contacts since the previous
+    frame."""
+    series = read_series(run).sort_values("step")
+    count = n_frames(run)
+    rows = []
+    prev = None
+    n = None
+    for k in range(count):
+        fr = read_frame(run, k)
+        con = fr["contacts"]
+        n = fr["x"].shape[0]
+        row = {"frame": k, "step": int(fr["step"]), "t": fr["t"], "strain": fr["strain"],
+               "phi_frame": fr["phi"], "n_contacts_frame": len(con),
+               "fn_mean": float(con["fn"].mean()) if len(con) else 0.0,
+               "ft_mean": float(con["ft"].mean()) if len(con) else 0.0}
+        if prev is not None:
+            row["gained"], row["lost"] = contact_changes(prev["i"], prev["j"], con["i"],
+                                                         con["j"], n)
+        else:
+            row["gained"], row["lost"] = 0, 0
+        prev = con
+        rows.append(row)
+    frames = pd.DataFrame(rows)
+    if len(frames) and len(series):
+        merged = pd.merge_asof(frames.sort_values("step"), series.drop(columns=["t", "strain"]),
+                               on="step", direction="nearest")
+        merged["ek_ep"] = np.where(merged["ep"] > 0, merged["ek"] / merged["ep"].where(
+            merged["ep"] > 0, 1.0), 0.0)
+        merged["ea_ep"] = np.where(merged["ep"] > 0, merged["ea"] / merged["ep"].where(
+            merged["ep"] > 0, 1.0), 0.0)
+        return merged
+    return frames
+
+
+def topology_of_run(run: str | Path, diagrams_out: str | Path | None = None,
+                    flag: bool = True, distances: bool = True, log=None,
+                    **metadata) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Persistence diagrams of every frame (optionally stored in `diagrams_out`), the measures
+    table and (if `distances`) the consecutive-frame distance table."""
+    meta = read_meta(run)
+    mu = float(meta.get("mu", 0.0))
+    count = n_frames(run)
+    topo = []
+    extra: dict[str, dict] = {"p": {}, "phi": {}, "step": {}}
+    series = read_series(run).sort_values("step")
+    h5 = h5py.File(diagrams_out, "w") if diagrams_out else None
+    t0 = time.perf_counter()
+    try:
+        for k in range(count):
+            fr = read_frame(run, k)
+            n = fr["x"].shape[0]
+            con = fr["contacts"]
+            # a contact whose viscous pull exceeds its spring (f_n <= 0, unloading) transmits
+            # no compressive force: it is not an edge of the force network
+            con = con[con["fn"] > 0.0]
+            ft = FrameTopology(con, mu, n_particles=n, flag=flag).compute()
+            topo.append((k, ft))
+            near = series.iloc[int(np.argmin(np.abs(series["step"].to_numpy() - fr["step"])))] \
+                if len(series) else None
+            extra["p"][k] = float(near["p"]) if near is not None else float("nan")
+            extra["phi"][k] = fr["phi"]
+            extra["step"][k] = int(fr["step"])
+            if h5 is not None:
+                write_diagrams(h5.create_group(f"frame{k:06d}"), ft, step=int(fr["step"]),
+                               phi=fr["phi"], p=extra["p"][k])
+            if log is not None and (k % 50 == 0 or k == count - 1):
+                print(f"topology: frame {k + 1}/{count} ({time.perf_counter() - t0:.1f} s)",
+                      file=log, flush=True)
+    finally:
+        if h5 is not None:
+            h5.close()
+    measures = measures_table(topo, mu=mu, **extra, **metadata)
+    dists = pd.DataFrame()
+    if distances:
+        t1 = time.perf_counter()
+        dists = distances_table(topo, mu=mu, **extra, **metadata)
+        if log is not None:
+            print(f"distances: {len(dists)} in {time.perf_counter() - t1:.1f} s", file=log)
+    return measures, dists
+
+
+def series_table(run: str | Path) -> pd.DataFrame:
+    """The run's series with E_k/E_p and E_a/E_p (0 where E_p = 0)."""
+    s = read_series(run)
+    ep = s["ep"].where(s["ep"] > 0, np.nan)
+    s["ek_ep"] = (s["ek"] / ep).fillna(0.0)
+    s["ea_ep"] = (s["ea"] / ep).fillna(0.0)
+    return s

@@ -1,0 +1,62 @@
+"""Table 1 of the paper from the loading branches, side by side with the paper's values."""
+
+from __future__ import annotations
+
+import math
+from importlib import resources
+from io import StringIO
+
+import numpy as np
+import pandas as pd
+
+from packings.analysis.jamming import jamming_fraction
+
+PAPER_LOADING_RATE = 1e-7
+THRESHOLDS = (1e-5, 1e-4, 1e-3)  # p_threshold values for the phi_j sensitivity columns
+
+
+def reference_table1() -> pd.DataFrame:
+    """The paper's Table 1 (shipped as package data)."""
+    text = resources.files("packings").joinpath("data/table1_reference.csv").read_text()
+    return pd.read_csv(StringIO(text))
+
+
+def pz_row(series: pd.DataFrame) -> pd.Series:
+    """The series row at the first crossing of p_z (the end of the loading's first stage)."""
+    first = series[series["stage"] == 0]
+    return first.iloc[-1]
+
+
+def table1(load_series: dict[float, pd.DataFrame], loading_rate: float,
+           p_threshold: float = 1e-4) -> pd.DataFrame:
+    ref = reference_table1()
+    rows = []
+    for mu, s in sorted(load_series.items()):
+        at = pz_row(s)
+        ek_ep = float(at["ek"] / at["ep"]) if at["ep"] > 0 else float("nan")
+        row = {"mu": mu, "phi_j": jamming_fraction(s["phi"], s["p_contact"], p_threshold,
+                                                    p_stop=float(at["p"])),
+               "phi_pz": float(at["phi"]), "ek_ep_pz": ek_ep, "c_pz": float(at["c"])}
+        for th in THRESHOLDS:
+            row[f"phi_j_pth{th:g}"] = jamming_fraction(s["phi"], s["p_contact"], th,
+                                                       p_stop=float(at["p"]))
+        match = ref[np.isclose(ref["mu"].astype(float), mu)]
+        if len(match):
+            r = match.iloc[0]
+            row.update({"ref_phi_j": r["phi_j"], "ref_phi_pz": r["phi_pz"],
+                        "ref_ek_ep_pz": r["ek_ep_pz"], "ref_c_pz": r["c_pz"]})
+        else:
+            row.update({"ref_phi_j": math.nan, "ref_phi_pz": math.nan, "ref_ek_ep_pz": math.nan,
+                        "ref_c_pz": math.nan})
+        rows.append(row)
+    df = pd.DataFrame(rows)
+    df["d_phi_j"] = df["phi_j"] - df["ref_phi_j"]
+    df["d_phi_pz"] = df["phi_pz"] - df["ref_phi_pz"]
+    df["d_c_pz"] = df["c_pz"] - df["ref_c_pz"]
+    df["phi_pz_minus_phi_j"] = df["phi_pz"] - df["phi_j"]
+    df["ref_phi_pz_minus_phi_j"] = df["ref_phi_pz"] - df["ref_phi_j"]
+    # the base-line E_k/E_p scales as rate^2 (paper Sec. 4.2): compare at the paper's rate
+    df["ek_ep_pz_rate_scaled"] = df["ek_ep_pz"] * (PAPER_LOADING_RATE / loading_rate) ** 2
+    spread = df[[f"phi_j_pth{th:g}" for th in THRESHOLDS]]
+    df["phi_j_threshold_spread"] = spread.max(axis=1) - spread.min(axis=1)
+    return df

@@ -1,0 +1,195 @@
+"""Shared look of every figure: seaborn "ticks", one fixed colour per mu, the paper's symbols,
+panel letters, notes for missing data, and saving to PDF + PNG."""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg", force=False)
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import seaborn as sns  # noqa: E402
+from matplotlib import colors as mcolors  # noqa: E402
+
+PNG_DPI = 150
+SINGLE = (6.0, 4.0)  # inches, one panel
+PANEL = (4.3, 3.3)  # inches per panel in multi-panel figures
+
+MU0_COLOUR = "#d62728"  # mu = 0 in red, as in the paper
+RAW_COLOUR = "#2ca02c"  # window averages: raw (green dots)
+SCALED_COLOUR = "#1f4fb4"  # window averages: scaled by C/C1 (blue diamonds)
+GAINED_COLOUR = "#d62728"
+LOST_COLOUR = "#1f77b4"
+RATIO_COLOUR = "#7b2d8e"  # E_k/E_p on twin axes (purple, Fig. 5)
+
+# colour positions are fixed on log10(mu) over the paper's range, so that a given mu has the
+# same colour in every preset however many mu it has
+_LOG_MU_MIN, _LOG_MU_MAX = -4.0, 0.0
+_CMAP = "viridis"
+_CMAP_RANGE = (0.0, 0.88)
+
+# the paper's symbols (mathtext)
+SYM = {
+    "p": r"$p$",
+    "phi": r"$\phi$",
+    "ek_ep": r"$E_k/E_p$",
+    "ea_ep": r"$E_a/E_p$",
+    "c": r"$C$",
+    "p_slide": r"$P_{slide}$",
+    "mu": r"$\mu$",
+    "gained": "GC",
+    "lost": "LC",
+}
+
+
+def quantity_symbol(q: str) -> str:
+    """Mathtext symbol of a window-average / measure quantity name (W2b0_n, TP1_t, ...)."""
+    if q == "F_n":
+        return r"$F_n$"
+    if q == "F_t/mu":
+        return r"$F_t/\mu$"
+    head, _, net = q.partition("_")
+    dim = head[-1]
+    kind = head[:-1]
+    if kind == "W2b":
+        return rf"$W_2\beta_{dim}^{{{net}}}$"
+    if kind == "TP":
+        return rf"$TP{dim}_{{{net}}}$"
+    if kind == "NG":
+        return rf"$N_G{dim}_{{{net}}}$"
+    if kind == "L":
+        return rf"$\mathcal{{L}}{dim}_{{{net}}}$"
+    return q
+
+
+def setup() -> None:
+    """Apply the shared seaborn/matplotlib style (idempotent)."""
+    sns.set_theme(context="paper", style="ticks", font_scale=1.15)
+    matplotlib.rcParams.update(
+        {
+            "axes.formatter.use_mathtext": True,
+            "legend.frameon": False,
+            "legend.fontsize": 8.5,
+            "lines.linewidth": 1.2,
+            "savefig.dpi": PNG_DPI,
+            "figure.dpi": 100,
+        }
+    )
+
+
+def fmt_num(x: float) -> str:
+    """Mathtext of a number: 0, 10^{-4}, 0.1, 1, 2x10^{-5}."""
+    x = float(x)
+    if x == 0:
+        return "0"
+    e = math.floor(math.log10(abs(x)) + 1e-12)
+    m = x / 10**e
+    if abs(m - 1) < 1e-9 and (e < -2 or e > 3):
+        return f"10^{{{e}}}"
+    if e < -2 or e > 3:
+        return f"{m:g}\\times10^{{{e}}}"
+    return f"{x:g}"
+
+
+def mu_label(mu: float) -> str:
+    return rf"$\mu = {fmt_num(mu)}$"
+
+
+def rate_label(rate: float) -> str:
+    return rf"$\dot\epsilon_v = {fmt_num(rate)}$"
+
+
+def mu_colour(mu: float):
+    """Fixed colour of a friction coefficient: red for mu = 0, else a viridis position set by
+    log10(mu) over [1e-4, 1] (clipped)."""
+    mu = float(mu)
+    if mu <= 0:
+        return mcolors.to_rgba(MU0_COLOUR)
+    t = (math.log10(mu) - _LOG_MU_MIN) / (_LOG_MU_MAX - _LOG_MU_MIN)
+    t = min(max(t, 0.0), 1.0)
+    lo, hi = _CMAP_RANGE
+    return matplotlib.colormaps[_CMAP](lo + (hi - lo) * t)
+
+
+def rate_colours(rates: Iterable[float]) -> dict[float, tuple]:
+    """Distinct colours for strain rates (Fig. 6), slowest darkest."""
+    rates = sorted(set(float(r) for r in rates))
+    pal = sns.color_palette("rocket", n_colors=max(len(rates), 1) + 1)
+    return {r: pal[k] for k, r in enumerate(rates)}
+
+
+def subplots(nrows: int = 1, ncols: int = 1, *, size=None, **kw):
+    """A figure with the shared size rules: 6x4 in for one panel, PANEL per panel otherwise."""
+    setup()
+    if size is None:
+        size = SINGLE if nrows * ncols == 1 else (PANEL[0] * ncols, PANEL[1] * nrows)
+    fig, axes = plt.subplots(nrows, ncols, figsize=size, squeeze=False, **kw)
+    return fig, axes
+
+
+def panel_letters(axes: Sequence, x: float = 0.02, y: float = 0.97) -> None:
+    """(a), (b), ... in the upper left corner of each axes (no titles)."""
+    for k, ax in enumerate(np.ravel(axes)):
+        ax.text(x, y, f"({chr(ord('a') + k)})", transform=ax.transAxes, ha="left", va="top",
+                fontsize=10, fontweight="bold")
+
+
+def note(ax, text: str, *, loc: str = "center", fontsize: float = 9) -> None:
+    """A short grey note on the axes for missing data ("no events in this window", ...)."""
+    pos = {
+        "center": (0.5, 0.5, "center", "center"),
+        "lower": (0.5, 0.06, "center", "bottom"),
+        "upper": (0.5, 0.94, "center", "top"),
+        "lower right": (0.97, 0.06, "right", "bottom"),
+        "upper right": (0.97, 0.94, "right", "top"),
+    }[loc]
+    ax.text(pos[0], pos[1], text, transform=ax.transAxes, ha=pos[2], va=pos[3],
+            fontsize=fontsize, color="0.35", style="italic",
+            bbox={"boxstyle": "round,pad=0.3", "fc": "white", "ec": "0.8", "alpha": 0.9})
+
+
+def has_data(ax) -> bool:
+    return bool(ax.lines or ax.collections or ax.patches or ax.containers)
+
+
+def safe_log(ax, axis: str = "y") -> None:
+    """Log scale only where positive data exist (else matplotlib warns and looks odd)."""
+    vals = []
+    for ln in ax.lines:
+        d = ln.get_ydata() if axis == "y" else ln.get_xdata()
+        d = np.asarray(d, dtype=float)
+        vals.append(d[np.isfinite(d) & (d > 0)])
+    for c in ax.collections:
+        off = np.asarray(c.get_offsets(), dtype=float)
+        if off.ndim == 2 and off.shape[0]:
+            d = off[:, 1] if axis == "y" else off[:, 0]
+            vals.append(d[np.isfinite(d) & (d > 0)])
+    if any(v.size for v in vals):
+        (ax.set_yscale if axis == "y" else ax.set_xscale)("log")
+
+
+def legend(ax, **kw) -> None:
+    h, lab = ax.get_legend_handles_labels()
+    if h:
+        ax.legend(h, lab, **kw)
+
+
+def save(fig, outputs: Sequence[str | Path]) -> None:
+    """Tight layout, then write every output path in the format its suffix names (.pdf/.png);
+    PNG at PNG_DPI."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        fig.tight_layout()
+    for out in outputs:
+        out = Path(out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        fmt = out.suffix.lstrip(".").lower() or "png"
+        kw = {"dpi": PNG_DPI} if fmt == "png" else {}
+        fig.savefig(out, format=fmt, **kw)
+    plt.close(fig)

@@ -1,0 +1,128 @@
+"""Scenes and labels of the reproduction workflow, built from a validated preset.
+
+The Snakemake rules stay thin: they call these functions to turn a preset into DEM scenes.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+
+def label(value: float) -> str:
+    """Canonical wildcard text of a number: 0, 0.0001, 0.1, 1, 1e-06 ..."""
+    return f"{float(value):g}"
+
+
+def mu_labels(config: dict) -> list[str]:
+    return [label(m) for m in config["mu"]]
+
+
+def _physics(config: dict, mu: float) -> dict:
+    return {
+        "material": dict(config["material"]),
+        "contact": {**config["contact"], "mu": float(mu)},
+        "background": dict(config["background"]),
+        "time_step": dict(config["time_step"]),
+        "threads": int(config["threads"]),
+    }
+
+
+def initial_scene(config: dict) -> dict:
+    """One random frictionless packing at phi0: every mu starts from it (paper Sec. 3.1)."""
+    part = config["particles"]
+    prep = config["preparation"]
+    return {
+        "particles": {"count": int(part["count"]), "diameter_min": float(part["diameter_min"]),
+                      "diameter_max": float(part["diameter_max"]), "seed": int(config["seed"])},
+        "initial": {"phi": float(prep["phi0"]), "phi_start": float(prep["phi_start"]),
+                    "strain_rate": float(prep["strain_rate"])},
+        **_physics(config, 0.0),
+        "protocol": [{"strain_rate": 0.0, "until": {"steps": 1}}],
+        "output": {"series_every": {"steps": 1}, "frames_every": {"steps": 1}},
+    }
+
+
+def load_scene(config: dict, mu: float, initial_run: str | Path) -> dict:
+    """Compression from phi0 through p_z (an exact frame there) up to phi_max."""
+    load = config["loading"]
+    return {
+        "initial": {"restart": str(initial_run), "frame": -1},
+        **_physics(config, mu),
+        "protocol": [
+            {"strain_rate": float(load["strain_rate"]), "until": {"pressure": float(load["p_z"])}},
+            {"strain_rate": float(load["strain_rate"]), "until": {"phi": float(load["phi_max"])}},
+        ],
+        "output": {"series_every": {"strain": float(load["series_every_strain"])},
+                   "frames_every": {"strain": float(load["frames_every_strain"])}},
+    }
+
+
+def pz_frame(load_run: str | Path) -> int:
+    """Index of the frame at the first crossing of p_z (end of the loading's first stage)."""
+    import h5py
+
+    with h5py.File(load_run, "r") as f:
+        stage = f["frames/stage"][()]
+        reasons = [r.decode() for r in f["frames/reason"][()]]
+    hits = [k for k, (s, r) in enumerate(zip(stage, reasons, strict=True))
+            if s == 0 and r.startswith("end of stage")]
+    if not hits:
+        raise ValueError(f"{load_run}: no frame at the end of the p_z stage")
+    return hits[0]
+
+
+def zoom_strain_estimate(load_run: str | Path, p_z: float, dp: float) -> float:
+    """Strain needed to raise p from p_z to p_z + dp, from the loading branch (with margin)."""
+    from packings.io import read_series
+
+    s = read_series(load_run)
+    s = s[s["stage"] == 1]
+    above = s[s["p"] >= p_z + dp]
+    if len(s) and len(above):
+        start = float(s["strain"].iloc[0])
+        return max(float(above["strain"].iloc[0]) - start, 1e-6)
+    # the loading stopped before p_z + dp: extrapolate from its mean slope
+    slope = (s["p"].iloc[-1] - s["p"].iloc[0]) / max(s["strain"].iloc[-1] - s["strain"].iloc[0],
+                                                     1e-12) if len(s) > 1 else 1.0
+    return dp / max(slope, 1e-9)
+
+
+def zoom_scene(config: dict, mu: float, rate: float, load_run: str | Path,
+               restart_as: str | Path | None = None) -> dict:
+    """Slow compression from the exact p_z state to p_z + dp with dense frames.
+
+    `restart_as`: how the scene names `load_run` (e.g. relative to the scene file)."""
+    restart_as = load_run if restart_as is None else restart_as
+    zoom = config["zoom"]
+    p_z = float(config["loading"]["p_z"])
+    dp = float(zoom["dp"])
+    strain = zoom_strain_estimate(load_run, p_z, dp)
+    frame_strain = strain / int(zoom["frames"])
+    return {
+        "initial": {"restart": str(restart_as), "frame": pz_frame(load_run)},
+        **_physics(config, mu),
+        "protocol": [{"strain_rate": float(rate), "until": {"pressure": p_z + dp}}],
+        "output": {"series_every": {"strain": frame_strain / int(zoom["series_per_frame"])},
+                   "frames_every": {"strain": frame_strain}},
+    }
+
+
+def zoom_runs(config: dict) -> list[tuple[str, str]]:
+    """(mu, rate) labels of every zoom run: all mu at the zoom rate, mu = 0.1 also at the
+    extra rates (Fig. 6)."""
+    base = label(config["zoom"]["strain_rate"])
+    runs = [(m, base) for m in mu_labels(config)]
+    if any(math.isclose(float(m), 0.1) for m in config["mu"]):
+        for r in config["zoom"]["extra_rates"]:
+            if label(r) != base:
+                runs.append((label(0.1), label(r)))
+    return runs
+
+
+def rate_order(rates: list[str]) -> list[str]:
+    return sorted(rates, key=lambda r: -float(r))
+
+
+__all__ = ["label", "mu_labels", "initial_scene", "load_scene", "zoom_scene", "zoom_runs",
+           "pz_frame", "rate_order"]

@@ -1,0 +1,40 @@
+"""Snakemake wrapper for the analysis rules (logic in packings.analysis)."""
+
+import sys
+
+import pandas as pd
+
+from packings.analysis import detect_events, window_averages
+from packings.analysis.events import event_particles
+from packings.analysis.runs import frame_table, series_table
+from packings.analysis.tables import table1
+
+sm = snakemake  # noqa: F821
+kind = sm.params.kind
+with open(sm.log[0], "w") as log:
+    sys.stderr = log
+    if kind == "series":
+        series_table(sm.input.run).to_csv(sm.output[0], index=False)
+    elif kind == "frames":
+        frames = frame_table(sm.input.run)
+        frames.to_csv(sm.output.frames, index=False)
+        series = series_table(sm.input.run)
+        detect_events(series["p"], series["ek_ep"]).to_csv(sm.output.events, index=False)
+    elif kind == "window":
+        parts = []
+        for mu, f, m, d in zip(sm.params.mus, sm.input.frames, sm.input.measures,
+                               sm.input.distances, strict=True):
+            frames = pd.read_csv(f)
+            c_z = float(frames["c"].iloc[0])
+            measures = pd.read_csv(m)
+            distances = pd.read_csv(d)
+            parts.append(window_averages(frames, measures, distances, float(mu), c_z, sm.params.n))
+        pd.concat(parts).to_csv(sm.output[0], index=False)
+    elif kind == "table1":
+        series = {float(mu): pd.read_csv(p) for mu, p in zip(sm.params.mus, sm.input.series,
+                                                              strict=True)}
+        table1(series, float(sm.params.loading_rate)).to_csv(sm.output[0], index=False)
+    elif kind == "event_particles":
+        event_particles(sm.input.run, pd.read_csv(sm.input.frames)).to_csv(sm.output[0],
+                                                                           index=False)
+    print(f"{kind}: wrote {list(sm.output)}", file=log)

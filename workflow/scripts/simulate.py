@@ -1,0 +1,40 @@
+"""Snakemake wrapper: build the scene of one DEM rule, write it next to the run, run it."""
+
+import os
+import sys
+from pathlib import Path
+
+import yaml
+
+from packings import workflow as wf
+from packings.dem.run import simulate
+
+sm = snakemake  # noqa: F821
+out = Path(sm.output.run)
+scene_path = Path(sm.output.scene)
+kind = sm.params.kind
+config = sm.params.config
+here = scene_path.parent
+
+
+def rel(path):
+    return os.path.relpath(Path(path).resolve(), here.resolve())
+
+
+if kind == "initial":
+    scene = wf.initial_scene(config)
+elif kind == "load":
+    scene = wf.load_scene(config, float(sm.wildcards.mu), rel(sm.input.run))
+elif kind == "zoom":
+    scene = wf.zoom_scene(config, float(sm.wildcards.mu), float(sm.wildcards.rate),
+                          sm.input.run, restart_as=rel(sm.input.run))
+else:
+    raise ValueError(f"unknown simulation kind {kind!r}")
+scene["threads"] = int(sm.threads)
+scene_path.parent.mkdir(parents=True, exist_ok=True)
+scene_path.write_text(yaml.safe_dump(scene, sort_keys=False))
+
+with open(sm.log[0], "w") as log:
+    sys.stderr = log
+    summary = simulate(scene_path, out, threads=int(sm.threads), log=log)
+    print(f"summary: {summary}", file=log)

@@ -1,0 +1,18 @@
+"""Snakemake wrapper: topology of every frame of one run."""
+
+import sys
+
+from packings.analysis.runs import topology_of_run
+
+sm = snakemake  # noqa: F821
+flag = sm.params.config["topology"]["complex"] == "flag"
+with open(sm.log[0], "w") as log:
+    sys.stderr = log
+    if sm.params.kind == "zoom":
+        measures, distances = topology_of_run(
+            sm.input.run, sm.output.diagrams, flag=flag, log=log, rate=float(sm.wildcards.rate))
+        distances.to_csv(sm.output.distances, index=False)
+    else:
+        measures, _ = topology_of_run(sm.input.run, None, flag=flag, distances=False, log=log)
+    measures.to_csv(sm.output.measures, index=False)
+    print(f"wrote {len(measures)} measure rows", file=log)
