@@ -126,3 +126,48 @@ def rate_order(rates: list[str]) -> list[str]:
 
 __all__ = ["label", "mu_labels", "initial_scene", "load_scene", "zoom_scene", "zoom_runs",
            "pz_frame", "rate_order"]
+
+
+def sim_mem_mb(n_particles: int) -> int:
+    """Memory request of a DEM rule: ~2 kB per particle (state, pair arrays, HDF5 buffers)."""
+    return int(max(1000, 2 * n_particles))
+
+
+def figure_inputs(config: dict, results: str) -> dict[str, dict[str, list[str]]]:
+    """Input files of every figure rule, keyed by artefact name then by input kind."""
+    mus = mu_labels(config)
+    zoom_rate = label(config["zoom"]["strain_rate"])
+    runs = zoom_runs(config)
+
+    def pick(values):
+        return [m for m in mus if any(math.isclose(float(m), float(x)) for x in values)]
+
+    def load(values, what="series"):
+        return [f"{results}/analysis/load_mu{m}_{what}.csv" for m in pick(values)]
+
+    def zoom(values, rates=(zoom_rate,), what="series"):
+        return [f"{results}/analysis/zoom_mu{m}_rate{r}_{what}.csv"
+                for m in pick(values) for r in rates if (m, r) in runs]
+
+    all_mu = [float(m) for m in mus]
+    has01 = bool(pick([0.1]))
+    rates01 = [r for m, r in runs if math.isclose(float(m), 0.1)]
+    window = [f"{results}/analysis/window_averages.csv"]
+    figures = {
+        "fig01": {},
+        "fig02": {"load_series": load(all_mu)},
+        "fig03": {"load_measures": load(all_mu, "measures")},
+        "fig04": {"zoom_series": zoom(all_mu)},
+        "fig05": {"zoom_frames": zoom([0.1], what="frames"), "zoom_series": zoom([0.1]),
+                  "event_particles": [f"{results}/analysis/event_particles.csv"] if has01 else []},
+        "fig06": {"zoom_series": zoom([0.1], rates=rates01)},
+        "fig07": {"zoom_series": zoom([1e-4, 0.1, 1.0]),
+                  "zoom_frames": zoom([1e-4, 0.1, 1.0], what="frames")},
+        "fig08": {"zoom_distances": zoom(all_mu, what="distances")},
+        "fig09": {"zoom_distances": zoom([1e-4, 0.1], what="distances"),
+                  "zoom_series": zoom([1e-4, 0.1])},
+        "fig13": {"load_measures": load(all_mu, "measures")},
+    }
+    for k in (10, 11, 12, 14, 15, 16, 17, 18):
+        figures[f"fig{k:02d}"] = {"window": window}
+    return dict(sorted(figures.items()))

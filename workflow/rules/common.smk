@@ -6,11 +6,7 @@ ZOOM_RATE = wf.label(config["zoom"]["strain_rate"])
 ZOOM_RUNS = wf.zoom_runs(config)
 THREADS = int(config["threads"])
 N_PARTICLES = int(config["particles"]["count"])
-
-
-def sim_mem_mb(n=N_PARTICLES):
-    # state + pair arrays + HDF5 buffers: ~2 kB per particle, with a floor
-    return int(max(1000, 2 * n / 1000 * 1000))
+SIM_MEM_MB = wf.sim_mem_mb(N_PARTICLES)
 
 
 wildcard_constraints:

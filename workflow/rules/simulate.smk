@@ -12,7 +12,7 @@ rule initial:
         f"{RESULTS}/benchmarks/initial.tsv"
     threads: THREADS
     resources:
-        mem_mb=sim_mem_mb(),
+        mem_mb=SIM_MEM_MB,
         runtime=60,
     params:
         kind="initial",
@@ -35,7 +35,7 @@ rule load:
         f"{RESULTS}/benchmarks/load_mu{{mu}}.tsv"
     threads: THREADS
     resources:
-        mem_mb=sim_mem_mb(),
+        mem_mb=SIM_MEM_MB,
         runtime=600,
     params:
         kind="load",
@@ -57,7 +57,7 @@ rule zoom:
         f"{RESULTS}/benchmarks/zoom_mu{{mu}}_rate{{rate}}.tsv"
     threads: THREADS
     resources:
-        mem_mb=sim_mem_mb(),
+        mem_mb=SIM_MEM_MB,
         runtime=600,
     params:
         kind="zoom",

@@ -179,6 +179,8 @@ def fig05(zoom_frames: Sequence[str], event_particles: Sequence[str] | str,
                 ax.plot(p, y, color=colour, marker="o", ms=2.5, lw=0.8,
                         label=S.SYM[name] + (" (gained)" if name == "gained" else " (lost)"))
         ax2 = ax.twinx()
+        ax.set_zorder(ax2.get_zorder() + 1)  # contacts drawn over the energy ratio
+        ax.patch.set_visible(False)
         series = D.at_rate(D.by_mu_rate(zoom_series), rate) if zoom_series else {}
         smu = D.pick_mu(series, MU_FIG5)
         src = series[smu] if smu is not None and len(series[smu]) else frames
@@ -200,7 +202,7 @@ def fig05(zoom_frames: Sequence[str], event_particles: Sequence[str] | str,
                             va="bottom", fontsize=9)
         h1, l1 = ax.get_legend_handles_labels()
         h2, l2 = ax2.get_legend_handles_labels()
-        ax.legend(h1 + h2, l1 + l2, loc="upper left", bbox_to_anchor=(0.06, 1.0), fontsize=8)
+        ax.legend(h1 + h2, l1 + l2, loc="upper left", fontsize=8)
         gl = np.nansum([D.col(frames, n) if D.col(frames, n) is not None else 0.0
                         for n in ("gained", "lost")])
         if gl == 0:
@@ -217,13 +219,13 @@ def fig05(zoom_frames: Sequence[str], event_particles: Sequence[str] | str,
         g = _as_bool(particles.get("gained"), n)
         lo = _as_bool(particles.get("lost"), n)
         other = ~(g | lo)
-        ax3.scatter(x[other], y[other], z[other], s=1.5, c="0.8", alpha=0.25, depthshade=False,
+        ax3.scatter(x[other], y[other], z[other], s=2, c="0.75", alpha=0.3, depthshade=False,
                     linewidths=0)
         ax3.scatter(x[lo & ~g], y[lo & ~g], z[lo & ~g], s=9, c=S.LOST_COLOUR,
                     label=f"lost ({int(lo.sum())})", depthshade=False)
         ax3.scatter(x[g], y[g], z[g], s=12, c=S.GAINED_COLOUR,
                     label=f"gained ({int(g.sum())})", depthshade=False)
-        ax3.legend(loc="upper left", fontsize=8)
+        ax3.legend(loc="upper left", bbox_to_anchor=(0.0, 0.93), fontsize=8)
         ax3.set_xlabel("$x$")
         ax3.set_ylabel("$y$")
         ax3.set_zlabel("$z$")
@@ -237,9 +239,9 @@ def fig05(zoom_frames: Sequence[str], event_particles: Sequence[str] | str,
     if pair is not None:
         ax3.text2D(0.98, 0.98, f"A = frame {pair[0]}, B = frame {pair[1]}",
                    transform=ax3.transAxes, ha="right", va="top", fontsize=8)
-    ax.text(0.02, 0.97, "(a)", transform=ax.transAxes, ha="left", va="top", fontsize=10,
-            fontweight="bold")
-    ax3.text2D(0.02, 0.9, "(b)", transform=ax3.transAxes, fontsize=10, fontweight="bold")
+    S.panel_letters([ax])
+    ax3.text2D(0.0, 0.98, "(b)", transform=ax3.transAxes, ha="left", va="top", fontsize=10,
+               fontweight="bold")
     S.save(fig, outputs)
 
 

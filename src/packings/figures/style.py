@@ -133,11 +133,11 @@ def subplots(nrows: int = 1, ncols: int = 1, *, size=None, **kw):
     return fig, axes
 
 
-def panel_letters(axes: Sequence, x: float = 0.02, y: float = 0.97) -> None:
-    """(a), (b), ... in the upper left corner of each axes (no titles)."""
+def panel_letters(axes: Sequence, x: float = 0.0, y: float = 1.015) -> None:
+    """(a), (b), ... just above the upper left corner of each axes (no titles)."""
     for k, ax in enumerate(np.ravel(axes)):
-        ax.text(x, y, f"({chr(ord('a') + k)})", transform=ax.transAxes, ha="left", va="top",
-                fontsize=10, fontweight="bold")
+        ax.text(x, y, f"({chr(ord('a') + k)})", transform=ax.transAxes, ha="left",
+                va="bottom", fontsize=10, fontweight="bold")
 
 
 def note(ax, text: str, *, loc: str = "center", fontsize: float = 9) -> None:
@@ -172,6 +172,16 @@ def safe_log(ax, axis: str = "y") -> None:
             vals.append(d[np.isfinite(d) & (d > 0)])
     if any(v.size for v in vals):
         (ax.set_yscale if axis == "y" else ax.set_xscale)("log")
+        allv = np.concatenate([v for v in vals if v.size])
+        if allv.max() / allv.min() < 20:  # under ~1 decade: plain tick labels
+            from matplotlib.ticker import NullFormatter, ScalarFormatter
+
+            target = ax.yaxis if axis == "y" else ax.xaxis
+            fmt = ScalarFormatter()
+            fmt.set_scientific(True)
+            fmt.set_powerlimits((-3, 4))
+            target.set_major_formatter(fmt)
+            target.set_minor_formatter(NullFormatter())
 
 
 def legend(ax, **kw) -> None:

@@ -83,27 +83,33 @@ def markdown(tab: pd.DataFrame, config: Mapping | None = None) -> str:
         "paper column is compared with ours rescaled to the paper's loading rate, "
         "x (1e-7 / rate)^2"
         + (f" (our loading rate {rate:g})" if rate is not None else "")
-        + ", and 'ratio' = rescaled ours / paper.",
+        + ", and (xq) gives rescaled ours / paper. Full columns: the CSV copy.",
         "",
     ]
     if len(tab) == 0:
         lines.append("_No Table 1 data (table1.csv empty)._")
         return "\n".join(lines) + "\n"
-    kinds = {name: kind for name, _o, _r, _d, kind in COLUMNS}
-    cols = [c for c in tab.columns if c != "mu"]
-    header = ["mu"] + cols
+    header = ["μ"]
+    for name, _o, ref, _d, kind in COLUMNS:
+        tail = " ours" if ref is None else (" ours / paper (x ratio)" if kind == "ratio"
+                                             else " ours / paper (diff)")
+        header.append(name + tail)
     lines.append("| " + " | ".join(header) + " |")
-    lines.append("|" + "|".join(["---"] + ["---:"] * len(cols)) + "|")
+    lines.append("|" + "|".join(["---:"] * len(header)) + "|")
     for _, r in tab.iterrows():
         cells = [_mu_text(float(r["mu"]))]
-        for c in cols:
-            name, _, which = c.rpartition(" ")
-            kind = kinds.get(name, "phi")
-            if which == "ratio":
-                v = float(r[c])
-                cells.append(f"{v:.2g}" if np.isfinite(v) else "–")
+        for name, _o, ref, _d, kind in COLUMNS:
+            ours = _fmt(float(r.get(f"{name} ours", math.nan)), kind)
+            if ref is None:
+                cells.append(ours)
+                continue
+            paper = _fmt(float(r.get(f"{name} paper", math.nan)), kind)
+            if kind == "ratio":
+                q = float(r.get(f"{name} ratio", math.nan))
+                extra = f"(x{q:.2g})" if np.isfinite(q) else ""
             else:
-                cells.append(_fmt(float(r[c]), kind, diff=which == "diff"))
+                extra = f"({_fmt(float(r.get(f'{name} diff', math.nan)), kind, diff=True)})"
+            cells.append(f"{ours} / {paper} {extra}".strip())
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 

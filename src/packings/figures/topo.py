@@ -153,7 +153,7 @@ def fig01(outputs: Sequence[str], config: Mapping | None = None):
     _draw_toy_network(ax_a, TOY_FORCES["a"], matplotlib.colormaps["Blues"])
     _draw_toy_network(ax_b, TOY_FORCES["b"], matplotlib.colormaps["Reds"])
     for ax, lab in ((ax_a, "(a)"), (ax_b, "(b)")):
-        ax.text(-0.45, 0.95, lab, fontsize=10, fontweight="bold", va="top")
+        ax.text(-0.45, 0.95, lab, fontsize=10, fontweight="bold", va="top", ha="left")
 
     # (c) persistence diagrams; the two (1, 0) generators are drawn side by side
     off = 0.012
@@ -187,7 +187,8 @@ def fig01(outputs: Sequence[str], config: Mapping | None = None):
               fontsize=9)
     ax_c.text(0.97, 0.47, r"$\beta_0$ diagrams", transform=ax_c.transAxes, ha="right",
               fontsize=9, color="0.3")
-    ax_c.text(0.02, 0.78, "(c)", transform=ax_c.transAxes, fontsize=10, fontweight="bold")
+    ax_c.text(0.0, 1.015, "(c)", transform=ax_c.transAxes, ha="left", va="bottom",
+              fontsize=10, fontweight="bold")
     S.save(fig, outputs)
 
 
@@ -221,7 +222,7 @@ def _tp_figure(load_measures, outputs, dim: int):
                         and len(tables) == 1 else f"no {net} measures"))
         elif tag == "t" and zero_present:
             S.note(ax, r"$\mu = 0$: no tangential network", loc="lower right", fontsize=8)
-    S.legend(axes[0, 0], loc="upper left", bbox_to_anchor=(0.08, 1.0))
+    S.legend(axes[0, 0], loc="best")
     S.panel_letters(axes)
     S.save(fig, outputs)
 
@@ -272,7 +273,7 @@ def fig08(zoom_distances: Sequence[str], outputs: Sequence[str],
             elif tag == "t" and zero_present:
                 S.note(ax, r"$\mu = 0$: no tangential network", loc="lower right",
                        fontsize=8)
-    S.legend(axes[0, 0], loc="upper right", fontsize=7.5, ncol=2)
+    S.legend(axes[0, 0], loc="best", fontsize=7.5, ncol=2)
     S.panel_letters(axes)
     S.save(fig, outputs)
 

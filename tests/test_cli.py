@@ -1,0 +1,89 @@
+"""The public surface: `packings simulate/inspect`, read_series/read_frame, scene errors."""
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from packings.cli import main
+from packings.config import ConfigError
+from packings.dem.scene import load_scene
+from packings.io import read_frame, read_series
+
+SCENES = Path(__file__).parent / "scenes"
+SERIES = ["t", "L", "phi", "p", "ek", "er", "ep_n", "ep_t", "ea", "c", "p_slide"]
+
+
+def test_version_and_help(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["--version"])
+    assert e.value.code == 0
+    assert "packings" in capsys.readouterr().out
+    assert main([]) == 0
+
+
+def test_pair_scene_runs_as_is(tmp_path, capsys):
+    scene = tmp_path / "pair.yaml"
+    shutil.copy(SCENES / "pair.yaml", scene)
+    shutil.copy(SCENES / "pair.csv", tmp_path / "pair.csv")
+    out = tmp_path / "pair.h5"
+    assert main(["simulate", str(scene), "-o", str(out), "-q"]) == 0
+    s = read_series(out)
+    assert set(SERIES) <= set(s.columns)
+    assert s["t"].iloc[-1] == pytest.approx(3.0, abs=0.02)
+    fr = read_frame(out, -1)
+    assert fr["x"].shape == (2, 3) and fr["v"].shape == (2, 3) and fr["omega"].shape == (2, 3)
+    assert {"i", "j", "fn", "ft", "sliding"} <= set(fr["contacts"].columns)
+    # the pair collided: energy was lost, and the oblique impact spun both spheres
+    assert s["ek"].iloc[-1] < s["ek"].iloc[0]
+    assert np.abs(fr["omega"]).max() > 0
+    assert (s["ep_n"] > 0).any()
+    assert main(["inspect", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "tangential=coulomb_spring" in text and "frames" in text
+
+
+@pytest.mark.parametrize(
+    "patch, fragment",
+    [
+        ({"contact": {"mu": -0.1}}, "'contact.mu' has value -0.1; allowed: >= 0"),
+        ({"contact": {"mu": "high"}}, "'contact.mu' has value 'high'"),
+        ({"contakt": {}}, "unknown key 'contakt'"),
+        ({"time_step": {"fraction_of_tc": 0.5}}, "above the stability limit"),
+        ({"protocol": [{"strain_rate": 0.0, "until": {"phi": 0.6}}]}, "cannot reach"),
+    ],
+)
+def test_bad_scene_is_one_line_naming_the_key(patch, fragment):
+    raw = yaml.safe_load((SCENES / "pair.yaml").read_text())
+    for key, value in patch.items():
+        if isinstance(value, dict) and isinstance(raw.get(key), dict):
+            raw[key].update(value)
+        else:
+            raw[key] = value
+    with pytest.raises(ConfigError) as info:
+        load_scene(raw, base_dir=SCENES)
+    assert fragment in str(info.value) and "\n" not in str(info.value)
+
+
+def test_cli_error_is_one_line_and_nonzero(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("protocol: []\n")
+    proc = subprocess.run([sys.executable, "-m", "packings.cli", "simulate", str(bad), "-o",
+                           str(tmp_path / "x.h5")], capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1 and "protocol" in proc.stderr
+    assert not (tmp_path / "x.h5").exists()
+
+
+@pytest.mark.slow
+def test_random_start_scene_runs_as_is(tmp_path):
+    out = tmp_path / "random.h5"
+    assert main(["simulate", str(SCENES / "random_start.yaml"), "-o", str(out), "-q"]) == 0
+    s = read_series(out)
+    at_pz = s[s["stage"] == 0].iloc[-1]
+    assert at_pz["p"] >= 0.022 and s["phi"].iloc[-1] >= 0.72
+    assert 0.6 < at_pz["phi"] < 0.72
