@@ -87,3 +87,18 @@ def test_random_start_scene_runs_as_is(tmp_path):
     at_pz = s[s["stage"] == 0].iloc[-1]
     assert at_pz["p"] >= 0.022 and s["phi"].iloc[-1] >= 0.72
     assert 0.6 < at_pz["phi"] < 0.72
+
+
+def test_export_extended_xyz(tmp_path):
+    shutil.copy(SCENES / "pair.yaml", tmp_path / "pair.yaml")
+    shutil.copy(SCENES / "pair.csv", tmp_path / "pair.csv")
+    out = tmp_path / "pair.h5"
+    assert main(["simulate", str(tmp_path / "pair.yaml"), "-o", str(out), "-q"]) == 0
+    xyz = tmp_path / "frame.xyz"
+    assert main(["export", str(out), "--frame", "0", "-o", str(xyz)]) == 0
+    lines = xyz.read_text().splitlines()
+    assert lines[0] == "2" and 'pbc="T T T"' in lines[1] and "contacts:I:1" in lines[1]
+    first = lines[2].split()
+    fr = read_frame(out, 0)
+    assert float(first[1]) == fr["x"][0, 0] and float(first[4]) == fr["d"][0]
+    assert main(["export", str(out), "--frame", "99999", "-o", str(xyz)]) == 2

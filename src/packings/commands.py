@@ -43,6 +43,16 @@ def _inspect(args) -> int:
     return 0
 
 
+def _export(args) -> int:
+    from packings.io import read_frame, write_extxyz
+
+    frame = read_frame(args.run, args.frame)
+    write_extxyz(frame, args.output)
+    print(f"{args.output}: frame {frame['index']} of {frame['n_frames']} "
+          f"({frame['x'].shape[0]} particles, {len(frame['contacts'])} contacts)")
+    return 0
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("simulate", help="run a DEM scene (YAML) and write an HDF5 run file")
     p.add_argument("scene", help="scene YAML file")
@@ -54,4 +64,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("inspect", help="print a summary of a run file")
     p.add_argument("run", help="HDF5 run file")
     p.set_defaults(func=_inspect)
+
+    p = sub.add_parser("export", help="export a frame as extended XYZ (OVITO, ParaView)")
+    p.add_argument("run", help="HDF5 run file")
+    p.add_argument("--frame", type=int, default=-1, help="frame index (negative from the end)")
+    p.add_argument("-o", "--output", required=True, help="output .xyz file")
+    p.set_defaults(func=_export)
 

@@ -254,3 +254,30 @@ def state_from_frame(path: str | Path, k: int = -1):
         springs=con[["sx", "sy", "sz"]].to_numpy(dtype=np.float64),
         sliding=con["sliding"].to_numpy(dtype=bool),
     ), fr["effects"]
+
+
+def write_extxyz(frame: dict, path: str | Path) -> None:
+    """Write a frame as extended XYZ (OVITO, ParaView): positions, diameter, radius,
+    velocities, angular velocities and the number of contacts per particle."""
+    x = frame["x"]
+    n = x.shape[0]
+    box = float(frame["L"])
+    contacts = np.zeros(n, dtype=np.int64)
+    con = frame["contacts"]
+    if len(con):
+        np.add.at(contacts, con["i"].to_numpy(), 1)
+        np.add.at(contacts, con["j"].to_numpy(), 1)
+    header = (f'Lattice="{box:.17g} 0 0 0 {box:.17g} 0 0 0 {box:.17g}" '
+              'Properties=species:S:1:pos:R:3:diameter:R:1:radius:R:1:velo:R:3:omega:R:3:'
+              f'contacts:I:1 pbc="T T T" Time={frame["t"]:.17g} phi={frame["phi"]:.17g} '
+              f'step={int(frame["step"])}')
+    path = Path(path)
+    tmp = path.with_name(path.name + ".part")
+    with open(tmp, "w") as fh:
+        fh.write(f"{n}\n{header}\n")
+        d, v, w = frame["d"], frame["v"], frame["omega"]
+        for k in range(n):
+            fh.write(f"P {x[k, 0]:.17g} {x[k, 1]:.17g} {x[k, 2]:.17g} {d[k]:.17g} "
+                     f"{0.5 * d[k]:.17g} {v[k, 0]:.17g} {v[k, 1]:.17g} {v[k, 2]:.17g} "
+                     f"{w[k, 0]:.17g} {w[k, 1]:.17g} {w[k, 2]:.17g} {contacts[k]}\n")
+    tmp.replace(path)
