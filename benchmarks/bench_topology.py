@@ -59,14 +59,17 @@ def bench_w2(size, pot_max, reps=2):
                 "270 s measured once here) and POT's dense matrix is too large"
             )
             continue
-        ts, (vs, info) = _best(lambda b=b: wasserstein(a, b, method="sparse", return_info=True), reps)
+        ts, (vs, info) = _best(
+            lambda b=b: wasserstein(a, b, method="sparse", return_info=True), reps
+        )
         line = (
             f"W2 {kind:11} n={len(a):6d} m={len(b):6d}: sparse {ts:8.3f} s "
             f"[{info.method}, rounds={info.rounds}, cert. gap on W2^2 {info.gap_bound:.1e}]"
         )
         if len(a) + len(b) <= 2 * pot_max:
             tp, vp = _best(lambda b=b: _w2_pot(a, b), 1)
-            line += f" | POT {tp:8.3f} s | speed-up {tp / ts:6.1f}x | rel.err {abs(vs - vp) / vp:.1e}"
+            err = abs(vs - vp) / vp
+            line += f" | POT {tp:8.3f} s | speed-up {tp / ts:6.1f}x | rel.err {err:.1e}"
         else:
             line += (
                 " | POT skipped: dense (n+1)x(m+1) cost matrix "
@@ -78,10 +81,10 @@ def bench_w2(size, pot_max, reps=2):
         print(line, flush=True)
     # approximate mode: rtol = 1e-3 on W2^2 (W2 within 0.05 %)
     ta, (va, ia) = _best(
-        lambda: wasserstein(a, b_next, method="sparse", k=16, rtol=1e-3, return_info=True), reps
+        lambda: wasserstein(a, b_next, method="sparse", rtol=1e-3, return_info=True), reps
     )
     print(
-        f"W2 approx rtol=1e-3 k=16  n={len(a):6d}: {ta:8.3f} s  value {va:.10g}  "
+        f"W2 approx rtol=1e-3  n={len(a):6d}: {ta:8.3f} s  value {va:.10g}  "
         f"proven rel. error <= {(va - ia.lower_bound) / va:.1e}  "
         f"actual vs exact {abs(va - exact['consecutive']) / exact['consecutive']:.1e}",
         flush=True,
