@@ -181,6 +181,8 @@ def test_every_artefact(tables, case):
         outs = [out / f"{name}.{ext}" for ext in spec["formats"]]
         figures.make(name, _inputs_for(name, inputs), [str(o) for o in outs], CONFIG)
         _check_outputs(name, outs)
+    # one panel: 6 x 4 in at 150 dpi (no bbox_inches="tight")
+    assert mpimg.imread(out / "fig04.png").shape[:2] == (4 * style.PNG_DPI, 6 * style.PNG_DPI)
     if case == "full":
         md = (out / "table1.md").read_text()
         for mu in ("| 0 |", "| 1e-4 |", "| 0.1 |"):
@@ -191,24 +193,17 @@ def test_every_artefact(tables, case):
         assert "No Table 1 data" in (out / "table1.md").read_text()
 
 
-def test_png_shape_single_panel(tables, tmp_path):
-    full, _, _ = tables
-    outs = [tmp_path / "f.pdf", tmp_path / "f.png"]
-    figures.make("fig04", _inputs_for("fig04", full), [str(o) for o in outs], CONFIG)
-    h, w = mpimg.imread(outs[1]).shape[:2]
-    # 6 x 4 in at 150 dpi, trimmed by nothing (no bbox_inches="tight")
-    assert (h, w) == (round(4 * style.PNG_DPI), round(6 * style.PNG_DPI))
-
-
 def test_missing_mu_and_no_files(tmp_path):
     """Only mu = 0 present, or no files at all: notes instead of crashes."""
     only0 = fabricate(tmp_path / "a")
     keep = {k: [p for p in v if "mu0_" in p or "mu" not in p.rsplit("/", 1)[-1]]
             for k, v in only0.items()}
     nothing = {k: [] for k in figures.INPUT_KEYS}
-    for inputs, tag in ((keep, "only0"), (nothing, "none")):
-        for name in ("fig03", "fig05", "fig06", "fig07", "fig08", "fig09", "fig13"):
-            outs = [tmp_path / f"{tag}_{name}.pdf", tmp_path / f"{tag}_{name}.png"]
+    cases = [(keep, ("fig03", "fig07", "fig08", "fig12")), (nothing, ("fig05", "fig06",
+                                                                    "fig09", "table1"))]
+    for inputs, names in cases:
+        for name in names:
+            outs = [tmp_path / f"{name}.{e}" for e in figures.FIGURES[name]["formats"]]
             figures.make(name, _inputs_for(name, inputs), [str(o) for o in outs], CONFIG)
             _check_outputs(name, outs)
 

@@ -97,8 +97,8 @@ def _panel(ax, df: pd.DataFrame, quantity: str, *, scaled: bool, sigma: bool,
     _zero_axis(ax, x0, all_mus)
     missing_zero = np.any(all_mus == 0) and not np.any(mu == 0)
     if missing_zero and (quantity.endswith("_t") or quantity == "F_t/mu"):
-        S.note(ax, r"$\mu = 0$: no tangential network" if quantity != "F_t/mu"
-               else r"$\mu = 0$: $F_t/\mu$ undefined", loc="lower right", fontsize=8)
+        S.soft_note(ax, r"$\mu = 0$: no tangential network" if quantity != "F_t/mu"
+                    else r"$\mu = 0$: $F_t/\mu$ undefined")
     return True
 
 

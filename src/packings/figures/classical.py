@@ -84,7 +84,7 @@ def fig04(zoom_series: Sequence[str], outputs: Sequence[str], config: Mapping | 
     event peaks (if the events tables are given) as open triangles."""
     allt = D.by_mu_rate(zoom_series)
     rate = D.base_rate(allt, config)
-    tables = D.at_rate(allt, rate)
+    tables, dropped = D.windowed(D.at_rate(allt, rate), config)
     events = D.by_mu_rate(zoom_events)
     fig, axes = S.subplots(1, 1)
     ax = axes[0, 0]
@@ -108,17 +108,19 @@ def fig04(zoom_series: Sequence[str], outputs: Sequence[str], config: Mapping | 
             ax.plot(pk[0], D.positive(pk[1]), ls="none", marker="v", mfc="none", ms=5,
                     color=colour)
     S.safe_log(ax)
-    ax.set_xlabel(S.SYM["p"])
+    S.p_axis(ax)
     ax.set_ylabel(rf"{S.SYM['ek_ep']}, {S.SYM['ea_ep']} (dashed)")
     handles, labels = ax.get_legend_handles_labels()
     if drew:
         handles.append(Line2D([], [], color="0.3", ls="--"))
         labels.append(S.SYM["ea_ep"])
         ax.legend(handles, labels, loc="upper right", ncol=2, fontsize=8)
+        if dropped:
+            S.note(ax, D.dropped_text(dropped), loc="lower right", fontsize=7.5)
     else:
         S.note(ax, "no zoom-window data")
     if zoom_events is not None and drew and n_events == 0:
-        S.note(ax, "no events in this window", loc="lower")
+        S.note(ax, "no events in this window", loc="upper")
     if rate is not None:
         ax.text(0.02, 0.03, S.rate_label(rate), transform=ax.transAxes, fontsize=8,
                 color="0.3")
@@ -165,6 +167,7 @@ def fig05(zoom_frames: Sequence[str], event_particles: Sequence[str] | str,
     frames_by_mu = D.at_rate(allf, rate)
     mu = D.pick_mu(frames_by_mu, MU_FIG5)
     frames = frames_by_mu.get(mu, pd.DataFrame()) if mu is not None else pd.DataFrame()
+    frames, dropped = D.window_rows(frames, config)
     ppaths = D.as_list(event_particles)
     ppath = ppaths[0] if ppaths else None
     particles = D.read_csv(ppath)
@@ -182,6 +185,7 @@ def fig05(zoom_frames: Sequence[str], event_particles: Sequence[str] | str,
         ax.set_zorder(ax2.get_zorder() + 1)  # contacts drawn over the energy ratio
         ax.patch.set_visible(False)
         series = D.at_rate(D.by_mu_rate(zoom_series), rate) if zoom_series else {}
+        series, _ = D.windowed(series, config)
         smu = D.pick_mu(series, MU_FIG5)
         src = series[smu] if smu is not None and len(series[smu]) else frames
         e = D.ratio(src, "ek", "ep", direct="ek_ep")
@@ -193,23 +197,27 @@ def fig05(zoom_frames: Sequence[str], event_particles: Sequence[str] | str,
         ax2.tick_params(axis="y", colors=S.RATIO_COLOUR)
         if pair is not None and "frame" in frames:
             fr = D.col(frames, "frame")
-            for lab, f in zip("AB", pair, strict=True):
+            for lab, f, ha in zip("AB", pair, ("right", "left"), strict=True):
                 hit = np.flatnonzero(fr == f)
                 if hit.size:
                     x = p[hit[0]]
                     ax.axvline(x, color="0.4", ls=":", lw=0.9)
-                    ax.text(x, 1.0, lab, transform=ax.get_xaxis_transform(), ha="center",
-                            va="bottom", fontsize=9)
+                    ax.text(x, 0.99, f" {lab} ", transform=ax.get_xaxis_transform(), ha=ha,
+                            va="top", fontsize=9, fontweight="bold", color="0.3")
         h1, l1 = ax.get_legend_handles_labels()
         h2, l2 = ax2.get_legend_handles_labels()
-        ax.legend(h1 + h2, l1 + l2, loc="upper left", fontsize=8)
+        if dropped:
+            h1.append(Line2D([], [], ls="none"))
+            l1.append(D.dropped_text(dropped))
+        ax.legend(h1 + h2, l1 + l2, loc="lower left", bbox_to_anchor=(0.07, 1.0), ncol=2,
+                  fontsize=7.5, borderaxespad=0.2)
         gl = np.nansum([D.col(frames, n) if D.col(frames, n) is not None else 0.0
                         for n in ("gained", "lost")])
         if gl == 0:
             S.note(ax, "no contact changes in this window", loc="lower")
     else:
         S.note(ax, rf"no zoom frames for $\mu = {S.fmt_num(MU_FIG5)}$")
-    ax.set_xlabel(S.SYM["p"])
+    S.p_axis(ax)
     ax.set_ylabel("gained / lost contacts")
 
     # (b)
@@ -251,6 +259,7 @@ def fig06(zoom_series: Sequence[str], outputs: Sequence[str], config: Mapping | 
     allt = D.by_mu_rate(zoom_series)
     runs = {r: df for (mu, r), df in allt.items()
             if np.isclose(mu, MU_FIG5, rtol=1e-6) and r is not None}
+    runs, dropped = D.windowed(runs, config)
     fig, axes = S.subplots(1, 1)
     ax = axes[0, 0]
     colours = S.rate_colours(runs)
@@ -262,19 +271,20 @@ def fig06(zoom_series: Sequence[str], outputs: Sequence[str], config: Mapping | 
             continue
         ax.plot(p, D.positive(e), color=colours[r], lw=1.0, label=S.rate_label(r))
     S.safe_log(ax)
-    ax.set_xlabel(S.SYM["p"])
+    S.p_axis(ax)
     ax.set_ylabel(S.SYM["ek_ep"])
     if ax.lines:
         S.legend(ax, loc="upper right", title=rf"$\mu = {S.fmt_num(MU_FIG5)}$",
                  title_fontsize=8.5)
+        if dropped:
+            S.soft_note(ax, D.dropped_text(dropped))
     else:
         S.note(ax, rf"no zoom data for $\mu = {S.fmt_num(MU_FIG5)}$")
     wanted = [D.cfg(config, "zoom", "strain_rate")] + list(
         D.cfg(config, "zoom", "extra_rates", default=[]) or [])
     missing = [w for w in wanted if w is not None and not any(D.same(w, r) for r in runs)]
     if missing and ax.lines:
-        S.note(ax, "not run: " + ", ".join(S.rate_label(w) for w in missing), loc="lower",
-               fontsize=8)
+        S.soft_note(ax, "not run: " + ", ".join(S.rate_label(w) for w in missing))
     S.save(fig, outputs)
 
 
@@ -283,7 +293,7 @@ def fig07(zoom_series: Sequence[str], outputs: Sequence[str], config: Mapping | 
     """P_slide against p for mu = 1e-4, 0.1 and 1 (those present) at the base zoom rate."""
     allt = D.by_mu_rate(zoom_series)
     rate = D.base_rate(allt, config)
-    tables = D.at_rate(allt, rate)
+    tables, dropped = D.windowed(D.at_rate(allt, rate), config)
     fig, axes = S.subplots(1, 1)
     ax = axes[0, 0]
     for want in PAPER_MU_FIG7:
@@ -295,10 +305,12 @@ def fig07(zoom_series: Sequence[str], outputs: Sequence[str], config: Mapping | 
         if p is None or ps is None or len(df) == 0:
             continue
         ax.plot(p, ps, color=S.mu_colour(mu), lw=1.0, label=S.mu_label(mu))
-    ax.set_xlabel(S.SYM["p"])
+    S.p_axis(ax)
     ax.set_ylabel(S.SYM["p_slide"])
     if ax.lines:
         S.legend(ax, loc="best")
+        if dropped:
+            S.soft_note(ax, D.dropped_text(dropped))
     else:
         S.note(ax, r"no sliding data for $\mu = 10^{-4}, 0.1, 1$")
     if rate is not None:

@@ -183,3 +183,32 @@ def positive(y: np.ndarray | None) -> np.ndarray | None:
     y = np.asarray(y, dtype=float).copy()
     y[~(y > 0)] = np.nan
     return y
+
+
+def window_rows(df: pd.DataFrame, config: Mapping | None, column: str = "p",
+                margin: float = 0.5) -> tuple[pd.DataFrame, int]:
+    """Rows of a zoom table whose `column` lies in the zoom window
+    [p_z - margin dp, p_z + (1 + margin) dp], and how many were dropped.  Nothing is dropped
+    when the window is unknown, the column is missing, or fewer than half the rows are inside
+    (then the window does not describe these data)."""
+    p_z, dp = cfg(config, "loading", "p_z"), cfg(config, "zoom", "dp")
+    if df is None or len(df) == 0 or column not in df or p_z is None or dp is None:
+        return df, 0
+    p = col(df, column)
+    keep = np.isfinite(p) & (p >= p_z - margin * dp) & (p <= p_z + (1 + margin) * dp)
+    if keep.sum() < 0.5 * len(df):
+        return df, 0
+    return df[keep].reset_index(drop=True), int((~keep).sum())
+
+
+def windowed(tables: Mapping, config: Mapping | None) -> tuple[dict, int]:
+    """:func:`window_rows` applied to every table of a dict; total rows dropped."""
+    out, dropped = {}, 0
+    for k, df in tables.items():
+        out[k], n = window_rows(df, config)
+        dropped += n
+    return out, dropped
+
+
+def dropped_text(n: int) -> str:
+    return f"{n} point{'s' if n != 1 else ''} outside the window not shown"

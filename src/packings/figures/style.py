@@ -140,6 +140,14 @@ def panel_letters(axes: Sequence, x: float = 0.0, y: float = 1.015) -> None:
                 va="bottom", fontsize=10, fontweight="bold")
 
 
+def p_axis(ax, nbins: int = 5) -> None:
+    """x axis = pressure p of the zoom window (few ticks: the values have many digits)."""
+    from matplotlib.ticker import MaxNLocator
+
+    ax.set_xlabel(SYM["p"])
+    ax.xaxis.set_major_locator(MaxNLocator(nbins))
+
+
 def note(ax, text: str, *, loc: str = "center", fontsize: float = 9) -> None:
     """A short grey note on the axes for missing data ("no events in this window", ...)."""
     pos = {
@@ -185,9 +193,32 @@ def safe_log(ax, axis: str = "y") -> None:
 
 
 def legend(ax, **kw) -> None:
+    """Legend of the labelled artists plus any soft notes (see :func:`soft_note`)."""
+    if kw:
+        ax._pk_legend_kw = kw
+    _refresh_legend(ax)
+
+
+def soft_note(ax, text: str) -> None:
+    """A note shown as a text-only legend entry (placed where it hides the least data)."""
+    ax._pk_notes = [*getattr(ax, "_pk_notes", []), text]
+    _refresh_legend(ax)
+
+
+def _refresh_legend(ax) -> None:
+    from matplotlib.lines import Line2D
+
     h, lab = ax.get_legend_handles_labels()
-    if h:
-        ax.legend(h, lab, **kw)
+    notes = getattr(ax, "_pk_notes", [])
+    h = list(h) + [Line2D([], [], ls="none")] * len(notes)
+    lab = list(lab) + [rf"{t}" for t in notes]
+    if not h:
+        return
+    kw = {"loc": "best", **getattr(ax, "_pk_legend_kw", {})}
+    leg = ax.legend(h, lab, **kw)
+    for txt in leg.get_texts()[len(lab) - len(notes):]:
+        txt.set_color("0.35")
+        txt.set_style("italic")
 
 
 def save(fig, outputs: Sequence[str | Path]) -> None:

@@ -221,7 +221,7 @@ def _tp_figure(load_measures, outputs, dim: int):
             S.note(ax, (r"$\mu = 0$: no tangential network" if tag == "t" and zero_present
                         and len(tables) == 1 else f"no {net} measures"))
         elif tag == "t" and zero_present:
-            S.note(ax, r"$\mu = 0$: no tangential network", loc="lower right", fontsize=8)
+            S.soft_note(ax, r"$\mu = 0$: no tangential network")
     S.legend(axes[0, 0], loc="best")
     S.panel_letters(axes)
     S.save(fig, outputs)
@@ -252,7 +252,7 @@ def fig08(zoom_distances: Sequence[str], outputs: Sequence[str],
     """W2 between consecutive frames against p for all mu: (a) beta0_n, (b) beta1_n,
     (c) beta0_t, (d) beta1_t (log y)."""
     allt = D.by_mu_rate(zoom_distances)
-    tables = D.at_rate(allt, D.base_rate(allt, config))
+    tables, dropped = D.windowed(D.at_rate(allt, D.base_rate(allt, config)), config)
     fig, axes = S.subplots(2, 2)
     zero_present = any(mu == 0 for mu in tables)
     for r, (net, tag) in enumerate((("normal", "n"), ("tangential", "t"))):
@@ -265,14 +265,15 @@ def fig08(zoom_distances: Sequence[str], outputs: Sequence[str],
                 ax.plot(D.col(g, "p"), D.positive(D.col(g, "w2")), color=S.mu_colour(mu),
                         lw=0.9, label=S.mu_label(mu))
             S.safe_log(ax)
-            ax.set_xlabel(S.SYM["p"])
+            S.p_axis(ax)
             ax.set_ylabel(rf"$W_2\beta_{dim}^{tag}$")
             if not ax.lines:
                 S.note(ax, r"$\mu = 0$: no tangential network" if tag == "t" and zero_present
                        and len(tables) == 1 else "no distances in this window")
             elif tag == "t" and zero_present:
-                S.note(ax, r"$\mu = 0$: no tangential network", loc="lower right",
-                       fontsize=8)
+                S.soft_note(ax, r"$\mu = 0$: no tangential network")
+    if dropped:
+        S.soft_note(axes[0, 0], D.dropped_text(dropped))
     S.legend(axes[0, 0], loc="best", fontsize=7.5, ncol=2)
     S.panel_letters(axes)
     S.save(fig, outputs)
@@ -290,12 +291,15 @@ def fig09(zoom_distances: Sequence[str], zoom_series: Sequence[str], outputs: Se
     mu = 1e-4 (solid) and mu = 0.1 (dashed)."""
     alld = D.by_mu_rate(zoom_distances)
     rate = D.base_rate(alld, config)
-    dist = D.at_rate(alld, rate)
+    dist, dropped = D.windowed(D.at_rate(alld, rate), config)
     alls = D.by_mu_rate(zoom_series)
-    series = D.at_rate(alls, D.base_rate(alls, config) if rate is None else rate)
+    series, dropped_s = D.windowed(
+        D.at_rate(alls, D.base_rate(alls, config) if rate is None else rate), config)
     fig, axes = S.subplots(1, 1)
     ax = axes[0, 0]
     ax2 = ax.twinx()
+    ax.set_zorder(ax2.get_zorder() + 1)  # W2 drawn over the energy ratio
+    ax.patch.set_visible(False)
     handles, labels = [], []
     for want, ls in FIG9_MU:
         mu = D.pick_mu(dist, want)
@@ -313,11 +317,14 @@ def fig09(zoom_distances: Sequence[str], zoom_series: Sequence[str], outputs: Se
             handles.append(Line2D([], [], color="0.2", ls=ls))
             labels.append(S.mu_label(want))
     S.safe_log(ax2)
-    ax.set_xlabel(S.SYM["p"])
+    S.p_axis(ax)
     ax.set_ylabel(r"$W_2\beta_0^t$", color=W2_COLOUR)
     ax.tick_params(axis="y", colors=W2_COLOUR)
     ax2.set_ylabel(S.SYM["ek_ep"], color=EK_COLOUR)
     ax2.tick_params(axis="y", colors=EK_COLOUR)
+    if dropped + dropped_s:
+        handles.append(Line2D([], [], ls="none"))
+        labels.append(D.dropped_text(dropped + dropped_s))
     if handles:
         ax.legend(handles, labels, loc="upper left")
     if not ax.lines and not ax2.lines:
