@@ -211,8 +211,9 @@ def test_missing_mu_and_no_files(tmp_path):
 def test_unknown_and_missing_keys(tmp_path):
     with pytest.raises(KeyError):
         figures.make("fig99", {}, [str(tmp_path / "x.png")], CONFIG)
-    with pytest.raises(KeyError):
-        figures.make("fig02", {}, [str(tmp_path / "x.png")], CONFIG)
+    with pytest.warns(UserWarning, match="load_series"):
+        figures.make("fig02", {"unused": ["x.csv"]}, [str(tmp_path / "x.png")], CONFIG)
+    assert (tmp_path / "x.png").stat().st_size > 0
 
 
 def test_toy_example_w2():

@@ -306,3 +306,16 @@ def test_hdf5_round_trip_bitwise(tmp_path):
         x, y = topo.diagrams["normal"][d], dg["normal"][d]
         assert x.dtype == y.dtype and x.shape == y.shape
         assert x.tobytes() == y.tobytes()
+
+
+def test_tensile_contacts_are_not_edges():
+    import pandas as pd
+
+    from packings.topology import force_networks
+
+    con = pd.DataFrame({"i": [0, 1, 2], "j": [1, 2, 3], "fn": [1.0, -1e-4, 2.0],
+                        "ft": [0.1, 0.0, 0.2]})
+    nets = force_networks(con, mu=0.5)
+    assert nets["normal"].i.tolist() == [0, 2]
+    assert np.allclose(nets["normal"].w, [2 / 3, 4 / 3])
+    assert np.allclose(nets["tangential"].w, [0.1 / (0.5 * 1.5), 0.2 / (0.5 * 1.5)])

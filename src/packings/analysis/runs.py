@@ -69,11 +69,7 @@ def topology_of_run(run: str | Path, diagrams_out: str | Path | None = None,
         for k in range(count):
             fr = read_frame(run, k)
             n = fr["x"].shape[0]
-            con = fr["contacts"]
-            # a contact whose viscous pull exceeds its spring (f_n <= 0, unloading) transmits
-            # no compressive force: it is not an edge of the force network
-            con = con[con["fn"] > 0.0]
-            ft = FrameTopology(con, mu, n_particles=n, flag=flag).compute()
+            ft = FrameTopology(fr["contacts"], mu, n_particles=n, flag=flag).compute()
             topo.append((k, ft))
             near = series.iloc[int(np.argmin(np.abs(series["step"].to_numpy() - fr["step"])))] \
                 if len(series) else None

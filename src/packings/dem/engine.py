@@ -34,6 +34,11 @@ SERIES_COLUMNS = (
 )
 
 
+# An overlap of a quarter of the contact distance is far beyond the small-deformation regime of
+# the linear contact model (the paper works at ~2 % deformation): treat it as a blow-up.
+MAX_RELATIVE_OVERLAP = 0.25
+
+
 class NumericalError(RuntimeError):
     """The state became non-finite or unphysical; the message names particle, step, quantity."""
 
@@ -404,6 +409,8 @@ class Simulation:
         m, ep_n, ep_t, n_slide, max_ov = contact_stats(
             st.x, self.rad, st.box, self.nstart, self.nj, self.hist, self.slide, self.kn,
             self.kt, self.history, self.counts)
+        if max_ov > MAX_RELATIVE_OVERLAP:
+            self._report_overlap()
         v2 = np.einsum("ij,ij->i", st.v, st.v)
         ek = 0.5 * float(np.sum(self.mass * v2))
         er = 0.5 * float(np.sum(self.inertia * np.einsum("ij,ij->i", self.w, self.w))) \
@@ -429,6 +436,17 @@ class Simulation:
             "n_contacts": m, "c": c, "c_star": c / (1.0 - phi_r) if phi_r < 1.0 else 0.0,
             "rattler_fraction": phi_r, "p_slide": p_slide, "max_overlap": max_ov,
         }
+
+    def _report_overlap(self) -> None:
+        fr = self.frame(-1, "check")
+        rs = 0.5 * (self.state.d[fr["pairs"][:, 0]] + self.state.d[fr["pairs"][:, 1]])
+        rel = 1.0 - np.linalg.norm(fr["branch"], axis=1) / rs
+        k = int(np.argmax(rel))
+        i, j = (int(a) for a in fr["pairs"][k])
+        raise NumericalError(
+            f"overlap of particles {i} and {j} is {rel[k]:.3g} of their contact distance at step "
+            f"{self.state.step} (allowed < {MAX_RELATIVE_OVERLAP}): far outside the soft-sphere "
+            "regime (initial overlaps, or too fast a compression / too large a time step)")
 
     def check_finite(self) -> None:
         st = self.state

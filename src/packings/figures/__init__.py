@@ -63,6 +63,7 @@ Zoom figures use the base zoom rate ``zoom.strain_rate`` (fig06: every rate of m
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 
 from . import averages, classical, table, topo
@@ -110,20 +111,22 @@ def make(name: str, inputs: Mapping[str, Sequence[str] | str] | None, outputs: S
          config: Mapping | None = None) -> None:
     """Build artefact `name` from `inputs` (key -> path(s)) into `outputs`.
 
-    Raises KeyError for an unknown name or a missing required input key (an empty list of
-    files is accepted and drawn as "no data")."""
+    Raises KeyError for an unknown name.  A required key that is missing (warning) or maps to
+    no files, and files that are empty, are drawn as "no data" with a note on the axes; keys
+    an artefact does not use are ignored."""
     if name not in FIGURES:
         raise KeyError(f"unknown figure {name!r}; known: {', '.join(FIGURES)}")
     spec = FIGURES[name]
     inputs = dict(inputs or {})
     missing = [k for k in spec["needs"] if k not in inputs]
-    if missing:
-        raise KeyError(f"{name}: missing input key(s) {missing}; needs {spec['needs']}")
+    if missing:  # drawn as "no data" (Snakemake may drop an empty named input)
+        warnings.warn(f"{name}: no input key(s) {missing} (needs {spec['needs']}); drawing "
+                      "without them", stacklevel=2)
     outputs = [str(o) for o in ([outputs] if isinstance(outputs, str) else outputs)]
     if not outputs:
         raise ValueError(f"{name}: no outputs given")
     func: Callable = spec["func"]
-    args = [_paths(inputs[k]) for k in spec["needs"]]
+    args = [_paths(inputs.get(k)) for k in spec["needs"]]
     kwargs = {k: _paths(inputs[k]) for k in spec["optional"] if k in inputs}
     func(*args, outputs, config or {}, **kwargs)
 

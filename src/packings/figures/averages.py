@@ -38,6 +38,11 @@ def _positions(mus: np.ndarray, all_mus: np.ndarray) -> tuple[np.ndarray, float 
     return x, (x0 if np.any(np.asarray(all_mus) == 0) else None)
 
 
+def _decade(t: float) -> str:
+    k = int(round(np.log10(t)))
+    return "1" if k == 0 else rf"$10^{{{k}}}$"
+
+
 def _zero_axis(ax, x0: float | None, all_mus: np.ndarray) -> None:
     """Log x axis; if mu = 0 is drawn, a '0' tick at x0 and a break mark on the x axis."""
     ax.set_xscale("log")
@@ -51,7 +56,7 @@ def _zero_axis(ax, x0: float | None, all_mus: np.ndarray) -> None:
     ax.set_xlim(x0 / 2.5, hi)
     ticks = [x0] + [10.0**k for k in range(-8, 3) if x0 * 1.5 < 10.0**k <= hi]
     ax.set_xticks(ticks)
-    ax.set_xticklabels(["0"] + [rf"$10^{{{int(np.log10(t))}}}$" for t in ticks[1:]])
+    ax.set_xticklabels(["0"] + [_decade(t) for t in ticks[1:]])
     ax.minorticks_off()
     xb = x0 * 10 ** (ZERO_DECADES / 2.0)
     tr = transforms.blended_transform_factory(ax.transData, ax.transAxes)

@@ -194,8 +194,8 @@ def safe_log(ax, axis: str = "y") -> None:
 
 def legend(ax, **kw) -> None:
     """Legend of the labelled artists plus any soft notes (see :func:`soft_note`)."""
-    if kw:
-        ax._pk_legend_kw = kw
+    ax._pk_legend_kw = {**getattr(ax, "_pk_legend_kw", {}), **kw}
+    ax._pk_legend = True
     _refresh_legend(ax)
 
 
@@ -208,7 +208,7 @@ def soft_note(ax, text: str) -> None:
 def _refresh_legend(ax) -> None:
     from matplotlib.lines import Line2D
 
-    h, lab = ax.get_legend_handles_labels()
+    h, lab = ax.get_legend_handles_labels() if getattr(ax, "_pk_legend", False) else ([], [])
     notes = getattr(ax, "_pk_notes", [])
     h = list(h) + [Line2D([], [], ls="none")] * len(notes)
     lab = list(lab) + [rf"{t}" for t in notes]

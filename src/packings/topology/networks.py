@@ -36,7 +36,9 @@ def force_networks(contacts, mu: float) -> dict[str, Network]:
     ``contacts`` needs columns ``i, j, fn, ft`` (``ft`` = tangential force magnitude).
     Weights: ``fn* = fn / <fn>`` and ``ft* = |ft| / (mu <fn>)``, ``<fn>`` the mean normal
     force over the contacts of the frame.  Only contacts (rows) enter, so particles
-    without contacts (rattlers) are not nodes.  The tangential network is skipped, with
+    without contacts (rattlers) are not nodes.  A contact whose normal force is not
+    compressive (f_n <= 0: the dashpot pulls harder than the spring pushes while it opens)
+    transmits no force and is not an edge.  The tangential network is skipped, with
     the reason, when ``mu == 0``; both are skipped when there are no contacts or
     ``<fn> == 0``."""
     for col in ("i", "j", "fn", "ft"):
@@ -46,6 +48,9 @@ def force_networks(contacts, mu: float) -> dict[str, Network]:
     j = np.asarray(contacts["j"], dtype=np.int64)
     fn = np.asarray(contacts["fn"], dtype=np.float64)
     ft = np.abs(np.asarray(contacts["ft"], dtype=np.float64))
+    loaded = fn > 0.0
+    if not loaded.all():
+        i, j, fn, ft = i[loaded], j[loaded], fn[loaded], ft[loaded]
     if fn.size == 0:
         r = "no contacts in frame"
         return {"normal": _empty("normal", r), "tangential": _empty("tangential", r)}
