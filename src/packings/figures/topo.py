@@ -127,7 +127,7 @@ def _draw_toy_network(ax, forces, cmap) -> None:
     for (u, v), f in zip(TOY_EDGES, forces, strict=True):
         ax.plot([xs[u], xs[v]], [ys[u], ys[v]], color=cmap(0.15 + 0.85 * f), lw=1.5 + 4.5 * f,
                 solid_capstyle="round", zorder=1)
-        ax.text((xs[u] + xs[v]) / 2, (ys[u] + ys[v]) / 2 + 0.12, f"{f:g}", ha="center",
+        ax.text((xs[u] + xs[v]) / 2, (ys[u] + ys[v]) / 2 + 0.12, f"{f:.1f}", ha="center",
                 va="bottom", fontsize=9)
     ax.scatter(xs, ys, s=160, c="white", edgecolors="0.2", linewidths=1.2, zorder=2)
     for k in range(6):
