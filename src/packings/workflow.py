@@ -157,7 +157,7 @@ def figure_inputs(config: dict, results: str) -> dict[str, dict[str, list[str]]]
         "fig01": {},
         "fig02": {"load_series": load(all_mu)},
         "fig03": {"load_measures": load(all_mu, "measures")},
-        "fig04": {"zoom_series": zoom(all_mu)},
+        "fig04": {"zoom_series": zoom(all_mu), "zoom_events": zoom(all_mu, what="events")},
         "fig05": {"zoom_frames": zoom([0.1], what="frames"), "zoom_series": zoom([0.1]),
                   "event_particles": [f"{results}/analysis/event_particles.csv"] if has01 else []},
         "fig06": {"zoom_series": zoom([0.1], rates=rates01)},

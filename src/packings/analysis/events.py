@@ -6,14 +6,18 @@ import numpy as np
 import pandas as pd
 
 
-def baseline(ratio: np.ndarray, window: int = 51) -> np.ndarray:
-    """Running median of log10(E_k/E_p): the smooth base-line between events."""
+def baseline(ratio: np.ndarray, window: int | None = None) -> np.ndarray:
+    """Running median of log10(E_k/E_p): the smooth base-line between events. The default
+    window (a fifth of the data, at least 101 rows) is wide enough that an event and its
+    undershoot do not drag the median."""
+    if window is None:
+        window = max(101, len(ratio) // 5)
     logr = np.log10(np.maximum(np.asarray(ratio, dtype=float), 1e-300))
     s = pd.Series(logr).rolling(window, center=True, min_periods=1).median()
     return 10.0 ** s.to_numpy()
 
 
-def detect_events(p, ratio, threshold: float = 10.0, window: int = 51) -> pd.DataFrame:
+def detect_events(p, ratio, threshold: float = 10.0, window: int | None = None) -> pd.DataFrame:
     """Events are maximal runs where E_k/E_p exceeds `threshold` x its base-line.
 
     Returns one row per event: index of the peak, p at the peak, peak ratio, peak/base-line,

@@ -9,10 +9,10 @@ from io import StringIO
 import numpy as np
 import pandas as pd
 
-from packings.analysis.jamming import jamming_fraction
+from packings.analysis.jamming import jamming_fraction, threshold_crossing
 
 PAPER_LOADING_RATE = 1e-7
-THRESHOLDS = (1e-5, 1e-4, 1e-3)  # p_threshold values for the phi_j sensitivity columns
+P_LOWS = (3e-4, 1e-3, 3e-3)  # lower ends of the phi_j fit, for the sensitivity columns
 
 
 def reference_table1() -> pd.DataFrame:
@@ -28,18 +28,20 @@ def pz_row(series: pd.DataFrame) -> pd.Series:
 
 
 def table1(load_series: dict[float, pd.DataFrame], loading_rate: float,
-           p_threshold: float = 1e-4) -> pd.DataFrame:
+           p_low: float = 1e-3) -> pd.DataFrame:
     ref = reference_table1()
     rows = []
     for mu, s in sorted(load_series.items()):
         at = pz_row(s)
         ek_ep = float(at["ek"] / at["ep"]) if at["ep"] > 0 else float("nan")
-        row = {"mu": mu, "phi_j": jamming_fraction(s["phi"], s["p_contact"], p_threshold,
+        row = {"mu": mu, "phi_j": jamming_fraction(s["phi"], s["p_contact"], p_low,
                                                     p_stop=float(at["p"])),
                "phi_pz": float(at["phi"]), "ek_ep_pz": ek_ep, "c_pz": float(at["c"])}
-        for th in THRESHOLDS:
-            row[f"phi_j_pth{th:g}"] = jamming_fraction(s["phi"], s["p_contact"], th,
-                                                       p_stop=float(at["p"]))
+        for lo in P_LOWS:
+            row[f"phi_j_plow{lo:g}"] = jamming_fraction(s["phi"], s["p_contact"], lo,
+                                                        p_stop=float(at["p"]))
+        row["phi_j_threshold1e-4"] = threshold_crossing(s["phi"], s["p_contact"], 1e-4,
+                                                        p_stop=float(at["p"]))
         match = ref[np.isclose(ref["mu"].astype(float), mu)]
         if len(match):
             r = match.iloc[0]
@@ -57,6 +59,6 @@ def table1(load_series: dict[float, pd.DataFrame], loading_rate: float,
     df["ref_phi_pz_minus_phi_j"] = df["ref_phi_pz"] - df["ref_phi_j"]
     # the base-line E_k/E_p scales as rate^2 (paper Sec. 4.2): compare at the paper's rate
     df["ek_ep_pz_rate_scaled"] = df["ek_ep_pz"] * (PAPER_LOADING_RATE / loading_rate) ** 2
-    spread = df[[f"phi_j_pth{th:g}" for th in THRESHOLDS]]
-    df["phi_j_threshold_spread"] = spread.max(axis=1) - spread.min(axis=1)
+    spread = df[[f"phi_j_plow{lo:g}" for lo in P_LOWS]]
+    df["phi_j_fit_spread"] = spread.max(axis=1) - spread.min(axis=1)
     return df
