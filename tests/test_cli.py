@@ -102,3 +102,48 @@ def test_export_extended_xyz(tmp_path):
     fr = read_frame(out, 0)
     assert float(first[1]) == fr["x"][0, 0] and float(first[4]) == fr["d"][0]
     assert main(["export", str(out), "--frame", "99999", "-o", str(xyz)]) == 2
+
+
+def test_failed_run_leaves_only_a_readable_part_file(tmp_path):
+    (tmp_path / "crash.csv").write_text("x,y,z,d,vx\n5.0,5,5,1.0,3.0\n6.5,5,5,1.0,-3.0\n")
+    raw = yaml.safe_load((SCENES / "pair.yaml").read_text())
+    raw["box"] = {"length": 10.0}
+    raw["initial"] = {"file": "crash.csv"}
+    raw["contact"]["gamma_n"] = 0.0
+    (tmp_path / "crash.yaml").write_text(yaml.safe_dump(raw))
+    out = tmp_path / "crash.h5"
+    assert main(["simulate", str(tmp_path / "crash.yaml"), "-o", str(out), "-q"]) == 2
+    assert not out.exists()
+    part = tmp_path / "crash.h5.part"
+    fr = read_frame(part, -1)
+    assert fr["n_frames"] >= 1 and np.isfinite(fr["x"]).all()
+
+
+def test_killed_run_leaves_a_readable_file_up_to_its_last_frame(tmp_path):
+    import os
+    import signal
+    import time
+
+    raw = yaml.safe_load((SCENES / "random_start.yaml").read_text())
+    raw["particles"]["count"] = 300
+    raw["protocol"] = [{"strain_rate": 1e-5, "until": {"phi": 0.7}}]
+    raw["output"] = {"series_every": {"steps": 20}, "frames_every": {"steps": 200}}
+    (tmp_path / "long.yaml").write_text(yaml.safe_dump(raw))
+    out = tmp_path / "long.h5"
+    proc = subprocess.Popen([sys.executable, "-m", "packings.cli", "simulate",
+                             str(tmp_path / "long.yaml"), "-o", str(out), "-q"])
+    part = tmp_path / "long.h5.part"
+    deadline = time.time() + 120
+    frames = 0
+    while time.time() < deadline and frames < 3:
+        time.sleep(0.5)
+        try:
+            frames = read_frame(part, -1)["n_frames"]
+        except (OSError, FileNotFoundError, KeyError, IndexError):
+            frames = 0
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert frames >= 3, "the run did not get far enough before the deadline"
+    fr = read_frame(part, -1)
+    assert fr["n_frames"] >= 3 and np.isfinite(fr["x"]).all() and not out.exists()
+    assert len(read_series(part)) >= 10 * (fr["n_frames"] - 1)

@@ -163,3 +163,67 @@ def test_ten_million_steps_keep_box_strain_and_positions_consistent():
     assert s.box == pytest.approx(s.box0 * math.exp(-s.strain), rel=1e-15)
     assert s.phi() == pytest.approx(s.n * math.pi / 6 * 0.125 / s.box**3, rel=1e-14)
     assert np.all((s.x >= 0) & (s.x < s.box))
+
+
+def _relaxation(start, fraction, t_end, sample_dt):
+    sc = scene(contact={"mu": 0.1}, background={"gamma_b": 0.08, "gamma_br": 0.016},
+               fraction=fraction)
+    st0 = copy_state(start)
+    rng = np.random.default_rng(4)
+    st0.v = rng.normal(scale=3e-3, size=st0.v.shape)  # a synthetic event: a sudden kick
+    sim = Simulation(sc, st0)
+    every = int(round(sample_dt / sim.dt))
+    ratios = []
+    for _ in range(int(round(t_end / sample_dt))):
+        sim.advance(every, 1e-9)
+        row = sim.observe(1e-9, 0)
+        ratios.append(row["ek"] / row["ep"])
+    return np.array(ratios)
+
+
+@pytest.fixture(scope="module")
+def jammed():
+    return packing(n=80, phi=0.70, seed=4)
+
+
+def test_energy_ratio_resolved_over_12_decades_and_independent_of_the_time_step(jammed):
+    coarse = _relaxation(jammed, 0.02, 300.0, 4.0)
+    fine = _relaxation(jammed, 0.002, 300.0, 4.0)
+    decades = np.log10(coarse[0] / coarse.min())
+    assert decades > 12, decades
+    assert np.all(np.isfinite(coarse)) and np.all(coarse > 0)
+    # peak and decay agree with a 10x smaller time step, all the way down
+    assert np.abs(np.log10(coarse / fine)).max() < 0.05
+
+
+def test_topology_edge_cases_for_large_and_degenerate_networks():
+    from packings.topology import bottleneck, diagrams, wasserstein
+
+    rng = np.random.default_rng(0)
+    n, m = 30000, 100000
+    i = rng.integers(0, n, m)
+    j = (i + rng.integers(1, 50, m)) % n
+    w = rng.exponential(size=m)
+    dg = diagrams(i, j, w)
+    assert np.all(dg[0][:, 0] >= dg[0][:, 1]) and np.all(dg[1][:, 0] >= dg[1][:, 1])
+    assert np.all(np.isfinite(dg[0])) and np.all(np.isfinite(dg[1]))
+    # diagrams that differ only in their essential point: the distance is that point's shift
+    a = np.array([[1.0, 0.0], [0.5, 0.3]])
+    b = np.array([[0.8, 0.0], [0.5, 0.3]])
+    assert wasserstein(a, b) == pytest.approx(0.2, abs=1e-15)
+    assert bottleneck(a, b) == pytest.approx(0.2, abs=1e-15)
+    empty = np.zeros((0, 2))
+    assert wasserstein(empty, empty) == 0.0 and bottleneck(empty, empty) == 0.0
+    assert wasserstein(dg[1], dg[1]) == 0.0
+
+
+@pytest.mark.slow
+def test_million_edge_network():
+    from packings.topology import diagrams
+
+    rng = np.random.default_rng(1)
+    n, m = 300000, 1000000
+    i = rng.integers(0, n, m)
+    j = (i + rng.integers(1, 50, m)) % n
+    dg = diagrams(i, j, rng.exponential(size=m))
+    assert len(dg[0]) > 0 and np.all(dg[0][:, 0] >= dg[0][:, 1])

@@ -29,9 +29,12 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 0
+    from packings.dem.engine import NumericalError
+
     try:
         return int(args.func(args) or 0)
-    except (ConfigError, FileNotFoundError, KeyError, IndexError, OSError) as exc:
+    except (ConfigError, NumericalError, FileNotFoundError, KeyError, IndexError, OSError,
+            ValueError) as exc:
         msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         print(f"packings {args.command}: error: {msg}", file=sys.stderr)
         return 2

@@ -16,6 +16,7 @@ so a run killed at any point leaves a file readable up to its last flushed frame
 from __future__ import annotations
 
 import json
+import os
 import time
 from pathlib import Path
 
@@ -43,7 +44,10 @@ class HDF5Sink:
     """Writes a run; series rows are buffered and flushed with every frame (and every 30 s)."""
 
     def __init__(self, path: str | Path, series_columns: tuple[str, ...], flush_every_s=30.0):
-        self.path = Path(path)
+        # written as RUN.h5.part and renamed only when complete: a partial file is never
+        # mistaken for a result (and stays readable up to its last flushed frame)
+        self.final_path = Path(path)
+        self.path = self.final_path.with_name(self.final_path.name + ".part")
         self.columns = tuple(series_columns)
         self.flush_every_s = flush_every_s
         self.buffer: list[dict] = []
@@ -141,16 +145,20 @@ class HDF5Sink:
         self.file.flush()
         self.last_flush = time.monotonic()
 
-    def close(self, summary: dict | None = None) -> None:
+    def close(self, summary: dict | None = None, complete: bool = True) -> None:
+        """Flush and close; when `complete`, add the summary and move the file to its name."""
         if self.file is None:
             return
         self.flush()
         self.file.close()
         self.file = None
+        if not complete:
+            return
         if summary:
             with h5py.File(self.path, "r+") as f:
                 for key, value in summary.items():
                     f.attrs[f"summary_{key}"] = value
+        os.replace(self.path, self.final_path)
 
 
 def _open(path: str | Path) -> h5py.File:

@@ -90,7 +90,8 @@ def simulate(scene: Scene | str | Path, output: str | Path | None = None,
                                Progress(every_s=float(scene.output.get("progress_every_s", 10.0)),
                                         enabled=log is not None, stream=log))
     except BaseException:
-        sink.close()
+        if isinstance(sink, HDF5Sink):
+            sink.close(complete=False)  # keeps RUN.h5.part, readable up to its last frame
         raise
     if isinstance(sink, HDF5Sink):
         sink.close({k: v for k, v in summary.items() if k != "effects"})
