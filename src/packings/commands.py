@@ -53,6 +53,31 @@ def _export(args) -> int:
     return 0
 
 
+def _estimate(args) -> int:
+    from pathlib import Path
+
+    import yaml
+
+    from packings.config import validate
+    from packings.cost import format_estimate
+
+    # the workflow's files: from the working directory (a checkout), else beside the package
+    root = Path.cwd() if (Path.cwd() / "workflow/schemas").is_dir() \
+        else Path(__file__).resolve().parents[2]
+    schema = root / "workflow/schemas/config.schema.yaml"
+    base = root / "config.yaml"
+    config = yaml.safe_load(base.read_text()) if base.exists() else {}
+    if args.configfile:
+        for key, value in (yaml.safe_load(Path(args.configfile).read_text()) or {}).items():
+            if isinstance(value, dict) and isinstance(config.get(key), dict):
+                config[key].update(value)
+            else:
+                config[key] = value
+    print(format_estimate(validate(config, schema, what=str(args.configfile or base)),
+                          cores=args.cores))
+    return 0
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("simulate", help="run a DEM scene (YAML) and write an HDF5 run file")
     p.add_argument("scene", help="scene YAML file")
@@ -70,4 +95,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--frame", type=int, default=-1, help="frame index (negative from the end)")
     p.add_argument("-o", "--output", required=True, help="output .xyz file")
     p.set_defaults(func=_export)
+
+    p = sub.add_parser("estimate", help="predicted cost of every rule of a preset")
+    p.add_argument("--configfile", default=None, help="preset YAML (merged over config.yaml, "
+                   "as snakemake --configfile does)")
+    p.add_argument("--cores", type=int, default=2)
+    p.set_defaults(func=_estimate)
 

@@ -1,4 +1,5 @@
 # Shared definitions: labels, run lists, resources.
+from packings import cost
 from packings import workflow as wf
 
 MUS = wf.mu_labels(config)

@@ -13,7 +13,7 @@ rule initial:
     threads: THREADS
     resources:
         mem_mb=SIM_MEM_MB,
-        runtime=60,
+        runtime=cost.runtime_minutes(config, "initial"),
     params:
         kind="initial",
         config=config,
@@ -36,7 +36,7 @@ rule load:
     threads: THREADS
     resources:
         mem_mb=SIM_MEM_MB,
-        runtime=600,
+        runtime=lambda wc: cost.runtime_minutes(config, "load", wc),
     params:
         kind="load",
         config=config,
@@ -58,7 +58,7 @@ rule zoom:
     threads: THREADS
     resources:
         mem_mb=SIM_MEM_MB,
-        runtime=600,
+        runtime=lambda wc: cost.runtime_minutes(config, "zoom", wc),
     params:
         kind="zoom",
         config=config,

@@ -108,3 +108,38 @@ properties:
         enum: [exact, pot]
         default: exact
         description: exact = fast exact W2 with optimality certificate; pot = POT's dense solver
+  accuracy:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: sizes of the accuracy-cost study (target `accuracy`, not part of `all`)
+    properties:
+      n: {type: integer, minimum: 20, default: 250, description: particles of the dt and rate knobs}
+      seed: {type: integer, minimum: 0, default: 3}
+      time_step_fractions:
+        type: array
+        items: {type: number, exclusiveMinimum: 0, maximum: 0.2}
+        default: [0.1, 0.05, 0.02, 0.01, 0.005]
+      time_step_duration: {type: number, exclusiveMinimum: 0, default: 40.0}
+      loading_rates:
+        type: array
+        items: {type: number, exclusiveMinimum: 0, maximum: 0.01}
+        default: [1.0e-3, 1.0e-4, 1.0e-5]
+      sizes:
+        type: array
+        items: {type: integer, minimum: 20}
+        default: [250, 500, 1000, 2000, 4096]
+      seeds:
+        type: array
+        items: {type: integer, minimum: 0}
+        default: [1, 2]
+      size_rate: {type: number, exclusiveMinimum: 0, maximum: 0.01, default: 1.0e-4}
+      output_strides:
+        type: array
+        items: {type: integer, minimum: 1}
+        default: [1, 2, 4, 8]
+      tolerance_rtols:
+        type: array
+        items: {type: number, minimum: 0}
+        default: [0.0, 1.0e-4, 1.0e-3, 1.0e-2]
+      tolerance_pairs: {type: integer, minimum: 1, default: 10}

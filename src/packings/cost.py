@@ -1,0 +1,153 @@
+"""Cost model: predicted wall time of every DEM and topology rule of a preset.
+
+time = particle_steps x (seconds per particle-step, by effect set) / thread speed-up
+       + frames x N x (seconds per particle and frame) + series rows x N x (...)
+The constants were calibrated on this project's reference machine (2-core x86-64 VM) with
+`benchmarks/bench_dem.py` and the default preset's own benchmark files; the accuracy study
+reports predicted against measured times for its runs.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from packings import workflow as wf
+from packings.dem.scene import contact_duration, sphere_mass
+
+# CPU seconds per particle-step, one thread, measured from the default preset's benchmark files
+# (N = 1000): loading branches (mostly below jamming, few contacts) and zoom windows (jammed).
+SECONDS_PER_PARTICLE_STEP = {("load", False): 0.8e-7, ("load", True): 1.8e-7,
+                             ("zoom", False): 0.6e-7, ("zoom", True): 1.8e-7,
+                             ("initial", False): 0.8e-7}
+# larger systems leave the caches: bench_dem.py at N = 4096 (phi = 0.70) runs 1.8x slower per
+# particle-step than N = 1000
+LARGE_SYSTEM_FACTOR = 1.8
+LARGE_SYSTEM = 4000
+THREAD_SPEEDUP = {1: 1.0, 2: 1.6}
+SECONDS_PER_PARTICLE_FRAME = 3.0e-5  # contact table + HDF5 write of one frame
+SECONDS_PER_PARTICLE_ROW = 2.0e-7  # one series row (observe)
+SECONDS_PER_PARTICLE_TOPOLOGY_FRAME = 2.5e-5  # diagrams + 4 distances per frame
+# p rises by dp over a strain of about dp / DP_DSTRAIN above jamming (measured at p_z = 0.022)
+DP_DSTRAIN = 0.9
+
+
+@dataclass
+class RuleCost:
+    rule: str
+    wildcards: str
+    steps: int
+    particle_steps: float
+    frames: int
+    seconds: float
+
+    @property
+    def minutes(self) -> float:
+        return self.seconds / 60.0
+
+
+def time_step(config: dict) -> float:
+    d_min = float(config["particles"]["diameter_min"])
+    m = sphere_mass(d_min, float(config["material"]["density"]))
+    tc = contact_duration(m / 2.0, float(config["contact"]["kn"]),
+                          float(config["contact"]["gamma_n"]))
+    return float(config["time_step"]["fraction_of_tc"]) * tc
+
+
+def _sim_seconds(n, steps, frictional, threads, frames, rows, kind="load"):
+    per = SECONDS_PER_PARTICLE_STEP[(kind, bool(frictional))]
+    if n >= LARGE_SYSTEM:
+        per *= LARGE_SYSTEM_FACTOR
+    speed = THREAD_SPEEDUP.get(threads, 1.6 * threads / 2)
+    return (n * steps * per / speed + frames * n * SECONDS_PER_PARTICLE_FRAME
+            + rows * n * SECONDS_PER_PARTICLE_ROW)
+
+
+def rule_costs(config: dict) -> list[RuleCost]:
+    """Predicted cost of every simulation and topology rule of a validated preset."""
+    n = int(config["particles"]["count"])
+    dt = time_step(config)
+    threads = int(config["threads"])
+    prep, load, zoom = config["preparation"], config["loading"], config["zoom"]
+    out = []
+    strain = math.log(prep["phi0"] / prep["phi_start"]) / 3.0
+    steps = int(strain / (prep["strain_rate"] * dt))
+    out.append(RuleCost("initial", "", steps, n * steps, 1,
+                        _sim_seconds(n, steps, False, threads, 1, 1, "initial")))
+    strain = math.log(load["phi_max"] / prep["phi0"]) / 3.0
+    steps = int(strain / (load["strain_rate"] * dt))
+    frames = int(strain / load["frames_every_strain"]) + 2
+    rows = int(strain / load["series_every_strain"]) + 2
+    for mu in config["mu"]:
+        out.append(RuleCost("load", f"mu={wf.label(mu)}", steps, n * steps, frames,
+                            _sim_seconds(n, steps, mu > 0, threads, frames, rows)))
+        out.append(RuleCost("topology_load", f"mu={wf.label(mu)}", 0, 0, frames,
+                            frames * n * SECONDS_PER_PARTICLE_TOPOLOGY_FRAME))
+    zoom_strain = float(zoom["dp"]) / DP_DSTRAIN
+    frames = int(zoom["frames"]) + 2
+    rows = frames * int(zoom["series_per_frame"])
+    for mu, rate in wf.zoom_runs(config):
+        steps = int(zoom_strain / (float(rate) * dt))
+        wc = f"mu={mu}, rate={rate}"
+        out.append(RuleCost("zoom", wc, steps, n * steps, frames,
+                            _sim_seconds(n, steps, float(mu) > 0, threads, frames, rows,
+                                         "zoom")))
+        if rate == wf.label(zoom["strain_rate"]):
+            out.append(RuleCost("topology_zoom", wc, 0, 0, frames,
+                                frames * n * SECONDS_PER_PARTICLE_TOPOLOGY_FRAME))
+    return out
+
+
+def runtime_minutes(config: dict, rule: str, wildcards=None) -> int:
+    """Snakemake `runtime` resource of a rule (minutes): the prediction x 1.5 + 5 min. With
+    `wildcards` (mu, and rate for zoom rules), that job's own prediction; else the rule's
+    largest."""
+    want = None
+    if wildcards is not None and "mu" in wildcards.keys():
+        want = f"mu={wildcards['mu']}"
+        if "rate" in wildcards.keys():
+            want += f", rate={wildcards['rate']}"
+    costs = [c.minutes for c in rule_costs(config)
+             if c.rule == rule and (want is None or c.wildcards == want)]
+    return int(math.ceil(1.5 * max(costs, default=0.0) + 5))
+
+
+def format_estimate(config: dict, cores: int = 2) -> str:
+    costs = rule_costs(config)
+    lines = [f"preset {config['preset']}: N = {config['particles']['count']}, "
+             f"dt = {time_step(config):.4g}, threads per rule = {config['threads']}",
+             f"{'rule':<15}{'wildcards':<26}{'steps':>12}{'particle-steps':>16}{'frames':>8}"
+             f"{'predicted':>12}"]
+    for c in costs:
+        lines.append(f"{c.rule:<15}{c.wildcards:<26}{c.steps:>12d}{c.particle_steps:>16.3g}"
+                     f"{c.frames:>8d}{_human(c.seconds):>12}")
+    total = sum(c.seconds for c in costs)
+    lines.append(f"total (one core): {_human(total)}; on {cores} cores with "
+                 f"{config['threads']} thread(s) per rule: ~{_human(_makespan(costs, cores))}")
+    return "\n".join(lines)
+
+
+def _makespan(costs: list[RuleCost], cores: int) -> float:
+    """Greedy list schedule of the chains initial -> load[mu] -> zoom[mu, *] on `cores`."""
+    first = sum(c.seconds for c in costs if c.rule == "initial")
+    chains: dict[str, float] = {}
+    for c in costs:
+        if c.rule == "initial":
+            continue
+        mu = c.wildcards.split(",")[0]
+        chains[mu] = chains.get(mu, 0.0) + c.seconds
+    loads = [0.0] * max(1, cores)
+    for length in sorted(chains.values(), reverse=True):
+        k = loads.index(min(loads))
+        loads[k] += length
+    return first + max(loads)
+
+
+def _human(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.1f} min"
+    if seconds < 3 * 86400:
+        return f"{seconds / 3600:.1f} h"
+    return f"{seconds / 86400:.1f} d"

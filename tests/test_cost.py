@@ -1,0 +1,57 @@
+"""Cost model and the `packings estimate` command."""
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from packings import cost
+from packings.cli import main
+from packings.config import validate
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _preset(name):
+    config = yaml.safe_load((ROOT / "config.yaml").read_text())
+    if name != "default":
+        for k, v in yaml.safe_load((ROOT / f"workflow/presets/{name}.yaml").read_text()).items():
+            if isinstance(v, dict):
+                config.setdefault(k, {}).update(v)
+            else:
+                config[k] = v
+    return validate(config, ROOT / "workflow/schemas/config.schema.yaml")
+
+
+def test_costs_scale_with_rate_and_size():
+    small, paper = _preset("smoke"), _preset("paper")
+    c_small = {(c.rule, c.wildcards): c for c in cost.rule_costs(small)}
+    c_paper = {(c.rule, c.wildcards): c for c in cost.rule_costs(paper)}
+    load_s = c_small[("load", "mu=0.1")]
+    load_p = c_paper[("load", "mu=0.1")]
+    # 1000x slower loading and 16x more particles: > 1e4 x the particle-steps
+    assert load_p.particle_steps / load_s.particle_steps > 1e4
+    assert load_p.seconds > load_s.seconds > 0
+    zoom = [c for c in cost.rule_costs(paper) if c.rule == "zoom"]
+    slowest = max(zoom, key=lambda c: c.steps)
+    assert slowest.wildcards == "mu=0.1, rate=1e-09"
+
+
+def test_runtime_resource_per_job():
+    paper = _preset("paper")
+
+    class WC(dict):
+        def keys(self):
+            return super().keys()
+
+    fast = cost.runtime_minutes(paper, "zoom", WC(mu="0.1", rate="1e-06"))
+    slow = cost.runtime_minutes(paper, "zoom", WC(mu="0.1", rate="1e-09"))
+    assert slow > 100 * fast > 0
+
+
+@pytest.mark.parametrize("preset", ["smoke", "paper"])
+def test_estimate_command(preset, capsys, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    assert main(["estimate", "--configfile", f"workflow/presets/{preset}.yaml"]) == 0
+    out = capsys.readouterr().out
+    assert f"preset {preset}" in out and "total (one core)" in out and "zoom" in out
