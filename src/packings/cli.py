@@ -29,10 +29,13 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 0
-    from packings.dem.engine import NumericalError
+    from packings.dem.engine import Interrupted, NumericalError
 
     try:
         return int(args.func(args) or 0)
+    except Interrupted as exc:
+        print(f"packings {args.command}: interrupted: {exc}", file=sys.stderr)
+        return 75  # EX_TEMPFAIL: rerun the same command to continue from the checkpoint
     except (ConfigError, NumericalError, FileNotFoundError, KeyError, IndexError, OSError,
             ValueError) as exc:
         msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__

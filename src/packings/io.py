@@ -90,6 +90,39 @@ class HDF5Sink:
         f.swmr_mode = True
         self.file = f
 
+    def resume(self, counters: dict) -> None:
+        """Continue the partial file of an interrupted run from a checkpoint's counters (rows,
+        frames, contacts): its data up to there is copied into a fresh file (a killed SWMR writer
+        leaves the old one flagged as open), anything written after the checkpoint is dropped."""
+        if not self.path.exists():
+            raise RunFileError(f"{self.path}: partial run file to resume from is missing")
+        rows, frames = int(counters["rows"]), int(counters["frames"])
+        contacts = int(counters["contacts"])
+        old = h5py.File(self.path, "r", libver="latest", swmr=True)
+        try:
+            meta = {k: v for k, v in old.attrs.items()
+                    if k not in ("version", "units", "n_particles")}
+            final, partial = self.final_path, self.path
+            self.path = partial.with_name(partial.name + ".resume")
+            self.start(meta, old["particles/d"][()])
+            f = self.file
+            for group, count in (("series", rows), ("frames", frames), ("contacts", contacts)):
+                for name, ds in old[group].items():
+                    new = f[f"{group}/{name}"]
+                    new.resize((count, *new.shape[1:]))
+                    if count:
+                        new[:count] = ds[:count]
+        finally:
+            old.close()
+        self.n_rows, self.n_frames, self.n_contacts = rows, frames, contacts
+        self.file.flush()
+        os.replace(self.path, partial)
+        self.path, self.final_path = partial, final
+
+    def counters(self) -> dict:
+        return {"rows": self.n_rows + len(self.buffer), "frames": self.n_frames,
+                "contacts": self.n_contacts}
+
     def series(self, row: dict) -> None:
         self.buffer.append(row)
         if time.monotonic() - self.last_flush > self.flush_every_s:
@@ -289,3 +322,50 @@ def write_extxyz(frame: dict, path: str | Path) -> None:
                      f"{0.5 * d[k]:.17g} {v[k, 0]:.17g} {v[k, 1]:.17g} {v[k, 2]:.17g} "
                      f"{w[k, 0]:.17g} {w[k, 1]:.17g} {w[k, 2]:.17g} {contacts[k]}\n")
     tmp.replace(path)
+
+
+# ---- checkpoints ------------------------------------------------------------------------------
+_STATE_ARRAYS = ("x", "v", "omega", "force", "torque", "virial", "pairs", "spring", "sliding")
+_STATE_SCALARS = ("t", "strain", "L", "L0", "step")
+
+
+def write_checkpoint(path: str | Path, frame: dict, d: np.ndarray, position: dict,
+                     counters: dict, digest: str) -> None:
+    """Full engine state + protocol position + output counters, written atomically; the
+    previous checkpoint is kept as <path>.prev (never more than two on disk)."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    with h5py.File(tmp, "w") as f:
+        for name in _STATE_ARRAYS:
+            f.create_dataset(name, data=frame[name])
+        f.create_dataset("d", data=d)
+        for name in _STATE_SCALARS:
+            f.attrs[name] = frame[name]
+        for key, value in position.items():
+            f.attrs[f"position_{key}"] = value
+        for key, value in counters.items():
+            f.attrs[f"counter_{key}"] = value
+        f.attrs["digest"] = digest
+    if path.exists():
+        os.replace(path, path.with_name(path.name + ".prev"))
+    os.replace(tmp, path)
+
+
+def read_checkpoint(path: str | Path):
+    """(State, position, counters, digest) of a checkpoint file."""
+    from packings.dem.engine import State
+
+    with h5py.File(path, "r") as f:
+        a = {name: f[name][()] for name in _STATE_ARRAYS}
+        attrs = dict(f.attrs)
+        d = f["d"][()]
+    state = State(x=a["x"], v=a["v"], d=d, box=float(attrs["L"]), box0=float(attrs["L0"]),
+                  w=a["omega"], strain=float(attrs["strain"]), t=float(attrs["t"]),
+                  step=int(attrs["step"]), force=a["force"], torque=a["torque"],
+                  virial=a["virial"], pairs=a["pairs"], springs=a["spring"],
+                  sliding=a["sliding"].astype(bool))
+    position = {k[len("position_"):]: int(v) for k, v in attrs.items()
+                if k.startswith("position_")}
+    counters = {k[len("counter_"):]: int(v) for k, v in attrs.items()
+                if k.startswith("counter_")}
+    return state, position, counters, str(attrs["digest"])

@@ -528,15 +528,27 @@ class Progress:
               file=self.stream, flush=True)
 
 
+class Interrupted(Exception):
+    """The run stopped at a checkpoint on request (SIGTERM/SIGINT); rerun to continue."""
+
+
 def run_protocol(sim: Simulation, protocol: list[dict], output: dict, sink: Sink | None,
                  progress: Progress | None = None, stage_offset: int = 0,
-                 first_frame: bool = True) -> dict:
-    """Run the stages of `protocol`; series and frames go to `sink`. Returns a summary."""
+                 first_frame: bool = True, resume: dict | None = None,
+                 checkpoint=None) -> dict:
+    """Run the stages of `protocol`; series and frames go to `sink`. Returns a summary.
+
+    `resume` ({stage, done, n_steps}) continues inside a stage from a checkpointed state;
+    `checkpoint(position)` is called between chunks with the current position and returns
+    True to stop the run there (raises Interrupted after the hook has saved the state)."""
     st = sim.state
     progress = progress or Progress(enabled=False)
     wall0 = time.perf_counter()
     steps0 = st.step
     for k, stage in enumerate(protocol):
+        if resume is not None and k < int(resume["stage"]):
+            continue
+        resuming = resume is not None and k == int(resume["stage"])
         idx = stage_offset + k
         erate = float(stage["strain_rate"])
         (kind, target), = stage["until"].items()
@@ -549,6 +561,8 @@ def run_protocol(sim: Simulation, protocol: list[dict], output: dict, sink: Sink
             n_steps = max(1, int(round(target / sim.dt)))
         elif kind == "strain":
             n_steps = max(1, int(math.ceil(target / (abs(erate) * sim.dt) - 1e-9)))
+        elif kind == "phi" and resuming:
+            n_steps = int(resume["n_steps"])
         elif kind == "phi":
             phi_now = st.phi()
             if (erate > 0) != (target > phi_now):
@@ -557,13 +571,13 @@ def run_protocol(sim: Simulation, protocol: list[dict], output: dict, sink: Sink
                     f"{phi_now:.5f} at strain_rate {erate} (volume fractions out of order)")
             strain_needed = math.log(target / phi_now) / 3.0
             n_steps = max(1, int(math.ceil(strain_needed / (erate * sim.dt) - 1e-9)))
-        if sink is not None:
+        if sink is not None and not resuming:
             if k == 0 or every_series:
                 sink.series(sim.observe(erate, idx))
             if k == 0 and first_frame:
                 sink.frame(sim.frame(idx, "start"))
         progress.begin(st.step)
-        done_in_stage = 0
+        done_in_stage = int(resume["done"]) if resuming else 0
         p_target = float(target) if kind == "pressure" else 0.0
         chunk_cap = 4096
         while True:
@@ -585,6 +599,9 @@ def run_protocol(sim: Simulation, protocol: list[dict], output: dict, sink: Sink
                     sink.series(sim.observe(erate, idx))
                 if every_frame and done_in_stage % every_frame == 0:
                     sink.frame(sim.frame(idx, "interval"))
+            if checkpoint is not None and checkpoint(
+                    {"stage": k, "done": done_in_stage, "n_steps": n_steps or 0}):
+                raise Interrupted(f"stopped at step {st.step} (stage {idx}); rerun to continue")
             if progress.enabled:
                 # keep chunks near a tenth of the progress interval
                 spent = time.perf_counter() - t_chunk

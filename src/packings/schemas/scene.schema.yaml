@@ -103,3 +103,4 @@ properties:
       series_every: {$ref: "#/$defs/interval"}
       frames_every: {$ref: "#/$defs/interval"}
       progress_every_s: {type: number, exclusiveMinimum: 0, default: 10.0}
+      checkpoint_every_s: {type: number, exclusiveMinimum: 0, default: 300.0, description: "wall seconds between checkpoints (also written on SIGTERM/SIGINT)"}

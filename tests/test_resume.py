@@ -1,0 +1,80 @@
+"""Checkpoints: a killed or terminated run, rerun, gives the uninterrupted run's data bit for bit."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+import yaml
+
+from packings.dem.run import simulate
+
+SCENE = {
+    "particles": {"count": 200, "seed": 5},
+    "initial": {"phi": 0.6, "strain_rate": 5e-3},
+    "contact": {"mu": 0.3},
+    "protocol": [{"strain_rate": 1e-4, "until": {"strain": 0.01}},
+                 {"strain_rate": 0.0, "until": {"steps": 3000}}],
+    "output": {"series_every": {"steps": 50}, "frames_every": {"steps": 500},
+               "checkpoint_every_s": 0.3},
+}
+
+
+def _datasets(path):
+    out = {}
+    with h5py.File(path, "r") as f:
+        def visit(name, obj):
+            if isinstance(obj, h5py.Dataset):
+                out[name] = obj[()]
+        f.visititems(visit)
+    return out
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    d = tmp_path_factory.mktemp("ref")
+    (d / "scene.yaml").write_text(yaml.safe_dump(SCENE))
+    simulate(d / "scene.yaml", d / "ref.h5", progress=False)
+    return _datasets(d / "ref.h5")
+
+
+def _start(tmp_path):
+    (tmp_path / "scene.yaml").write_text(yaml.safe_dump(SCENE))
+    out = tmp_path / "run.h5"
+    proc = subprocess.Popen([sys.executable, "-m", "packings.cli", "simulate",
+                             str(tmp_path / "scene.yaml"), "-o", str(out), "-q"],
+                            stderr=subprocess.PIPE, text=True)
+    ckpt = tmp_path / "run.h5.ckpt"
+    deadline = time.time() + 120
+    while time.time() < deadline and not ckpt.exists() and proc.poll() is None:
+        time.sleep(0.05)
+    time.sleep(0.4)  # let it run on past the checkpoint, so that work is redone on resume
+    return proc, out, ckpt
+
+
+def _compare(reference, path):
+    got = _datasets(path)
+    assert set(got) == set(reference)
+    for name, ref in reference.items():
+        assert np.array_equal(got[name], ref), name
+
+
+@pytest.mark.parametrize("how", ["SIGKILL", "SIGTERM"])
+def test_interrupted_run_resumes_bit_for_bit(tmp_path, reference, how):
+    proc, out, ckpt = _start(tmp_path)
+    if proc.poll() is not None:
+        pytest.skip("the run finished before it could be interrupted")
+    os.kill(proc.pid, getattr(signal, how))
+    _, err = proc.communicate(timeout=60)
+    if how == "SIGTERM":
+        assert proc.returncode == 75 and "interrupted" in err and err.count("\n") == 1
+    assert ckpt.exists() and not out.exists()
+    summary = simulate(tmp_path / "scene.yaml", out, progress=False)
+    assert summary["steps"] > 0
+    assert out.exists() and not ckpt.exists()
+    assert not (tmp_path / "run.h5.part").exists()
+    _compare(reference, out)
