@@ -39,7 +39,8 @@ def initial_scene(config: dict) -> dict:
                     "strain_rate": float(prep["strain_rate"])},
         **_physics(config, 0.0),
         "protocol": [{"strain_rate": 0.0, "until": {"steps": 1}}],
-        "output": {"series_every": {"steps": 1}, "frames_every": {"steps": 1}},
+        "output": {"series_every": {"steps": 1}, "frames_every": {"steps": 1},
+                   "checkpoint_every_s": float(config["checkpoint_every_s"])},
     }
 
 
@@ -54,7 +55,8 @@ def load_scene(config: dict, mu: float, initial_run: str | Path) -> dict:
             {"strain_rate": float(load["strain_rate"]), "until": {"phi": float(load["phi_max"])}},
         ],
         "output": {"series_every": {"strain": float(load["series_every_strain"])},
-                   "frames_every": {"strain": float(load["frames_every_strain"])}},
+                   "frames_every": {"strain": float(load["frames_every_strain"])},
+                   "checkpoint_every_s": float(config["checkpoint_every_s"])},
     }
 
 
@@ -104,7 +106,8 @@ def zoom_scene(config: dict, mu: float, rate: float, load_run: str | Path,
         **_physics(config, mu),
         "protocol": [{"strain_rate": float(rate), "until": {"pressure": p_z + dp}}],
         "output": {"series_every": {"strain": frame_strain / int(zoom["series_per_frame"])},
-                   "frames_every": {"strain": frame_strain}},
+                   "frames_every": {"strain": frame_strain},
+                   "checkpoint_every_s": float(config["checkpoint_every_s"])},
     }
 
 

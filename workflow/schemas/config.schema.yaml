@@ -21,6 +21,11 @@ properties:
     maximum: 256
     default: 1
     description: threads per simulation rule
+  checkpoint_every_s:
+    type: number
+    exclusiveMinimum: 0
+    default: 300.0
+    description: wall seconds between checkpoints of a DEM rule (also written on SIGTERM)
   particles:
     type: object
     additionalProperties: false

@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Run the smoke preset's DEM and analysis through `--profile profiles/slurm` on a one-node SLURM
+# cluster on localhost and check that every run file equals the local run's bit for bit.
+# Needs root (apt-get install slurm-wlm munge if missing). Tears the cluster down on any exit.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+repo=$PWD
+export PATH="$repo/.venv/bin:$PATH"
+if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq slurm-wlm munge >/dev/null
+fi
+python -m pip install -q -e '.[slurm]'
+work=$(mktemp -d)
+state="$work/cluster"
+trap 'profiles/slurm/local-cluster.sh down "$state" || true; rm -rf "$work"' EXIT
+profiles/slurm/local-cluster.sh up "$state"
+export SLURM_CONF="$state/slurm.conf"
+# a copy of the tracked workflow, so the SLURM run cannot touch the local results
+git ls-files -z | xargs -0 -I{} cp --parents {} "$work/"
+target=results/smoke/analysis/table1.csv
+(cd "$work" && timeout 900 snakemake "$target" --profile profiles/slurm --slurm-no-account \
+   --slurm-status-command squeue --configfile workflow/presets/smoke.yaml)
+test -s "$repo/$target" || snakemake "$target" --cores 2 --configfile workflow/presets/smoke.yaml
+python - "$work/results/smoke" "$repo/results/smoke" <<'PY'
+import glob, os, sys
+import h5py, numpy as np
+def data(path):
+    out = {}
+    with h5py.File(path, "r") as f:
+        f.visititems(lambda n, o: out.__setitem__(n, o[()]) if isinstance(o, h5py.Dataset) else None)
+    return out
+slurm, local = sys.argv[1:]
+runs = sorted(glob.glob(f"{slurm}/sim/*.h5"))
+assert runs, "the SLURM run produced no run files"
+for path in runs:
+    a, b = data(path), data(path.replace(slurm, local))
+    same = set(a) == set(b) and all(np.array_equal(a[k], b[k]) for k in a)
+    print(f"{os.path.basename(path)}: {'identical' if same else 'DIFFERENT'}")
+    assert same, path
+print(f"slurm: {len(runs)} run files identical to the local run")
+PY
