@@ -68,3 +68,13 @@ def test_snakemake_refuses_bad_preset(tmp_path):
     output = proc.stdout + proc.stderr
     lines = [ln for ln in output.splitlines() if "zoom.frames" in ln]
     assert lines and ">= 2" in lines[0], output
+
+
+def test_rule_params_exclude_unrelated_keys():
+    from packings.workflow import rule_config
+
+    cfg = validate({}, SCHEMA)
+    load = rule_config(cfg, "load")
+    assert "topology" not in load and "accuracy" not in load and "zoom" not in load
+    assert "loading" in load and "contact" in load
+    assert set(rule_config(cfg, "figure")) == {"preset", "mu", "loading", "zoom"}

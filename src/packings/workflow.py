@@ -174,3 +174,23 @@ def figure_inputs(config: dict, results: str) -> dict[str, dict[str, list[str]]]
     for k in (10, 11, 12, 14, 15, 16, 17, 18):
         figures[f"fig{k:02d}"] = {"window": window}
     return dict(sorted(figures.items()))
+
+
+_RULE_KEYS = {
+    "initial": ("seed", "threads", "particles", "material", "contact", "background", "time_step",
+                "preparation", "checkpoint_every_s"),
+    "load": ("seed", "threads", "particles", "material", "contact", "background", "time_step",
+             "preparation", "checkpoint_every_s", "loading"),
+    "zoom": ("seed", "threads", "particles", "material", "contact", "background", "time_step",
+             "preparation", "checkpoint_every_s", "loading", "zoom"),
+    "topology": ("topology",),
+    "figure": ("preset", "mu", "loading", "zoom"),
+    "accuracy": ("accuracy", "loading", "time_step", "particles", "topology", "preset", "mu",
+                 "zoom", "material", "contact", "threads", "preparation"),
+}
+
+
+def rule_config(config: dict, kind: str) -> dict:
+    """The part of the preset a rule depends on: passed as its `params`, so that changing an
+    unrelated key (a figure setting, the accuracy study) never reruns a simulation."""
+    return {k: config[k] for k in _RULE_KEYS[kind] if k in config}

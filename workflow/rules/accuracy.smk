@@ -21,7 +21,7 @@ rule accuracy_knob:
     resources:
         runtime=30,
     params:
-        config=config,
+        config=wf.rule_config(config, "accuracy"),
     script:
         "../scripts/accuracy.py"
 
@@ -36,7 +36,7 @@ rule accuracy_cost_model:
         f"{RESULTS}/logs/accuracy_cost_model.log",
     localrule: True
     params:
-        config=config,
+        config=wf.rule_config(config, "accuracy"),
         benchmarks=f"{RESULTS}/benchmarks",
     script:
         "../scripts/accuracy.py"
@@ -56,6 +56,6 @@ rule accuracy:
         f"{RESULTS}/logs/accuracy.log",
     localrule: True
     params:
-        config=config,
+        config=wf.rule_config(config, "accuracy"),
     script:
         "../scripts/accuracy.py"

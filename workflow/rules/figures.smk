@@ -24,7 +24,7 @@ for _name, _inputs in FIGURES.items():
         localrule: True
         params:
             name=_name,
-            config=config,
+            config=wf.rule_config(config, "figure"),
         script:
             "../scripts/figure.py"
 
@@ -41,7 +41,7 @@ rule table1:
     localrule: True
     params:
         name="table1",
-        config=config,
+        config=wf.rule_config(config, "figure"),
     script:
         "../scripts/figure.py"
 

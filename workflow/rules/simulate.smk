@@ -16,7 +16,7 @@ rule initial:
         runtime=cost.runtime_minutes(config, "initial"),
     params:
         kind="initial",
-        config=config,
+        config=wf.rule_config(config, "initial"),
     script:
         "../scripts/simulate.py"
 
@@ -39,7 +39,7 @@ rule load:
         runtime=lambda wc: cost.runtime_minutes(config, "load", wc),
     params:
         kind="load",
-        config=config,
+        config=wf.rule_config(config, "load"),
     script:
         "../scripts/simulate.py"
 
@@ -61,6 +61,6 @@ rule zoom:
         runtime=lambda wc: cost.runtime_minutes(config, "zoom", wc),
     params:
         kind="zoom",
-        config=config,
+        config=wf.rule_config(config, "zoom"),
     script:
         "../scripts/simulate.py"

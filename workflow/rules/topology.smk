@@ -19,7 +19,7 @@ rule topology_zoom:
         runtime=lambda wc: cost.runtime_minutes(config, "topology_zoom", wc),
     params:
         kind="zoom",
-        config=config,
+        config=wf.rule_config(config, "topology"),
     script:
         "../scripts/topology.py"
 
@@ -40,6 +40,6 @@ rule topology_load:
         runtime=lambda wc: cost.runtime_minutes(config, "topology_load", wc),
     params:
         kind="load",
-        config=config,
+        config=wf.rule_config(config, "topology"),
     script:
         "../scripts/topology.py"
