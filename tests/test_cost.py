@@ -54,4 +54,4 @@ def test_estimate_command(preset, capsys, monkeypatch):
     monkeypatch.chdir(ROOT)
     assert main(["estimate", "--configfile", f"workflow/presets/{preset}.yaml"]) == 0
     out = capsys.readouterr().out
-    assert f"preset {preset}" in out and "total (one core)" in out and "zoom" in out
+    assert f"preset {preset}" in out and "sum over rules" in out and "zoom" in out

@@ -122,8 +122,10 @@ def format_estimate(config: dict, cores: int = 2) -> str:
         lines.append(f"{c.rule:<15}{c.wildcards:<26}{c.steps:>12d}{c.particle_steps:>16.3g}"
                      f"{c.frames:>8d}{_human(c.seconds):>12}")
     total = sum(c.seconds for c in costs)
-    lines.append(f"total (one core): {_human(total)}; on {cores} cores with "
-                 f"{config['threads']} thread(s) per rule: ~{_human(_makespan(costs, cores))}")
+    threads = int(config["threads"])
+    slots = max(1, cores // threads)
+    lines.append(f"sum over rules: {_human(total)}; on {cores} cores ({slots} rule(s) at a time, "
+                 f"{threads} thread(s) each): ~{_human(_makespan(costs, slots))}")
     return "\n".join(lines)
 
 

@@ -24,6 +24,7 @@ import numpy as np
 
 from packings.config import ConfigError
 from packings.dem import neighbors as nbr
+from packings.dem.geometry import separation
 from packings.dem.kernels import compile_kernels, describe
 from packings.dem.scene import Scene, sphere_mass
 
@@ -115,12 +116,7 @@ def contact_stats(x, rad, box, nstart, nj, hist, slide, kn, kt, has_hist, counts
     for i in range(n):
         for k in range(nstart[i], nstart[i + 1]):
             j = nj[k]
-            dx = x[i, 0] - x[j, 0]
-            dy = x[i, 1] - x[j, 1]
-            dz = x[i, 2] - x[j, 2]
-            dx -= box * math.floor(dx * inv_box + 0.5)
-            dy -= box * math.floor(dy * inv_box + 0.5)
-            dz -= box * math.floor(dz * inv_box + 0.5)
+            dx, dy, dz = separation(x, i, j, box, inv_box)
             rs = rad[i] + rad[j]
             r2 = dx * dx + dy * dy + dz * dz
             if r2 >= rs * rs:
@@ -149,12 +145,7 @@ def contact_table(x, rad, box, nstart, nj, fpair, hist, slide, has_hist):
     for i in range(n):
         for k in range(nstart[i], nstart[i + 1]):
             j = nj[k]
-            dx = x[i, 0] - x[j, 0]
-            dy = x[i, 1] - x[j, 1]
-            dz = x[i, 2] - x[j, 2]
-            dx -= box * math.floor(dx * inv_box + 0.5)
-            dy -= box * math.floor(dy * inv_box + 0.5)
-            dz -= box * math.floor(dz * inv_box + 0.5)
+            dx, dy, dz = separation(x, i, j, box, inv_box)
             rs = rad[i] + rad[j]
             if dx * dx + dy * dy + dz * dz < rs * rs:
                 m += 1
@@ -168,12 +159,7 @@ def contact_table(x, rad, box, nstart, nj, fpair, hist, slide, has_hist):
     for i in range(n):
         for k in range(nstart[i], nstart[i + 1]):
             j = nj[k]
-            dx = x[i, 0] - x[j, 0]
-            dy = x[i, 1] - x[j, 1]
-            dz = x[i, 2] - x[j, 2]
-            dx -= box * math.floor(dx * inv_box + 0.5)
-            dy -= box * math.floor(dy * inv_box + 0.5)
-            dz -= box * math.floor(dz * inv_box + 0.5)
+            dx, dy, dz = separation(x, i, j, box, inv_box)
             rs = rad[i] + rad[j]
             r2 = dx * dx + dy * dy + dz * dz
             if r2 >= rs * rs:

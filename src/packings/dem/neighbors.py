@@ -8,10 +8,10 @@ by merging sorted rows, so a rebuild never changes the physics.
 
 from __future__ import annotations
 
-import math
-
 import numba as nb
 import numpy as np
+
+from packings.dem.geometry import separation
 
 
 @nb.njit(cache=True)
@@ -77,12 +77,7 @@ def _cell_pass(x, rad, box, skin, ncell, cell_of, cstart, order, nstart, nj, cou
                         j = order[q]
                         if j <= i:
                             continue
-                        dx = x[i, 0] - x[j, 0]
-                        dy = x[i, 1] - x[j, 1]
-                        dz = x[i, 2] - x[j, 2]
-                        dx -= box * math.floor(dx * inv_box + 0.5)
-                        dy -= box * math.floor(dy * inv_box + 0.5)
-                        dz -= box * math.floor(dz * inv_box + 0.5)
+                        dx, dy, dz = separation(x, i, j, box, inv_box)
                         cut = rad[i] + rad[j] + skin
                         if dx * dx + dy * dy + dz * dz < cut * cut:
                             if not count_only:
@@ -103,12 +98,7 @@ def _brute_pass(x, rad, box, skin, nstart, nj, count_only):
         m = 0
         base = 0 if count_only else nstart[i]
         for j in range(i + 1, n):
-            dx = x[i, 0] - x[j, 0]
-            dy = x[i, 1] - x[j, 1]
-            dz = x[i, 2] - x[j, 2]
-            dx -= box * math.floor(dx * inv_box + 0.5)
-            dy -= box * math.floor(dy * inv_box + 0.5)
-            dz -= box * math.floor(dz * inv_box + 0.5)
+            dx, dy, dz = separation(x, i, j, box, inv_box)
             cut = rad[i] + rad[j] + skin
             if dx * dx + dy * dy + dz * dz < cut * cut:
                 if not count_only:
