@@ -17,8 +17,8 @@ SCENE = {
     "particles": {"count": 200, "seed": 5},
     "initial": {"phi": 0.6, "strain_rate": 5e-3},
     "contact": {"mu": 0.3},
-    "protocol": [{"strain_rate": 1e-4, "until": {"strain": 0.01}},
-                 {"strain_rate": 0.0, "until": {"steps": 3000}}],
+    "protocol": [{"strain_rate": 1e-4, "until": {"strain": 0.05}},
+                 {"strain_rate": 0.0, "until": {"steps": 20000}}],
     "output": {"series_every": {"steps": 50}, "frames_every": {"steps": 500},
                "checkpoint_every_s": 0.3},
 }
@@ -52,7 +52,7 @@ def _start(tmp_path):
     deadline = time.time() + 120
     while time.time() < deadline and not ckpt.exists() and proc.poll() is None:
         time.sleep(0.05)
-    time.sleep(0.4)  # let it run on past the checkpoint, so that work is redone on resume
+    time.sleep(0.2)  # let it run on past the checkpoint, so that work is redone on resume
     return proc, out, ckpt
 
 

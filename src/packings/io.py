@@ -199,13 +199,18 @@ def _open(path: str | Path) -> h5py.File:
     if not path.exists():
         raise FileNotFoundError(f"run file not found: {path}")
     try:
-        f = h5py.File(path, "r", libver="latest", swmr=True)
-    except OSError:
-        try:
-            f = h5py.File(path, "r")
-        except OSError as exc:
-            raise RunFileError(f"{path}: not a readable HDF5 file (truncated or corrupt?): "
-                               f"{exc.__class__.__name__}") from None
+        # a plain open first: it fails fast on a truncated or corrupt file (an SWMR open
+        # retries for a long time there)
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        if "already open for write" not in str(exc):
+            raise RunFileError(f"{path}: not a readable HDF5 run file (truncated or corrupt?)"
+                               ) from None
+        try:  # a run being written, or left by a killed writer: read it as an SWMR reader
+            f = h5py.File(path, "r", libver="latest", swmr=True)
+        except OSError:
+            raise RunFileError(f"{path}: not a readable HDF5 run file (truncated or corrupt?)"
+                               ) from None
     if "series" not in f or "frames" not in f:
         f.close()
         raise RunFileError(f"{path}: not a packings run file (no /series or /frames)")
@@ -346,8 +351,10 @@ def write_checkpoint(path: str | Path, frame: dict, d: np.ndarray, position: dic
         for key, value in counters.items():
             f.attrs[f"counter_{key}"] = value
         f.attrs["digest"] = digest
-    if path.exists():
-        os.replace(path, path.with_name(path.name + ".prev"))
+    if path.exists():  # keep the previous one, and never leave a moment without a checkpoint
+        prev = path.with_name(path.name + ".prev")
+        prev.unlink(missing_ok=True)
+        os.link(path, prev)
     os.replace(tmp, path)
 
 
