@@ -78,3 +78,45 @@ def test_interrupted_run_resumes_bit_for_bit(tmp_path, reference, how):
     assert out.exists() and not ckpt.exists()
     assert not (tmp_path / "run.h5.part").exists()
     _compare(reference, out)
+
+
+@pytest.mark.skipif(__import__("shutil").which("snakemake") is None, reason="snakemake not on PATH")
+def test_killed_snakemake_rule_resumes_bit_for_bit(tmp_path):
+    """kill -9 a Snakemake DEM rule mid-way, rerun Snakemake: same bits as an uninterrupted run."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    files = subprocess.run(["git", "ls-files"], cwd=root, capture_output=True, text=True,
+                           check=True).stdout.split()
+    preset = {"preset": "resume", "particles": {"count": 150}, "mu": [0.1],
+              "checkpoint_every_s": 0.3, "preparation": {"strain_rate": 1e-2},
+              "loading": {"strain_rate": 1e-4, "phi_max": 0.72,
+                          "series_every_strain": 1e-4, "frames_every_strain": 5e-3}}
+    copies = {}
+    for name in ("ref", "killed"):
+        d = tmp_path / name
+        for f in files:
+            (d / f).parent.mkdir(parents=True, exist_ok=True)
+            (d / f).write_bytes((root / f).read_bytes())
+        (d / "resume.yaml").write_text(yaml.safe_dump(preset))
+        copies[name] = d
+    target = "results/resume/sim/load_mu0.1.h5"
+    cmd = ["snakemake", "--cores", "1", target, "--configfile", "resume.yaml"]
+    subprocess.run(cmd, cwd=copies["ref"], check=True, capture_output=True)
+    d = copies["killed"]
+    proc = subprocess.Popen(cmd, cwd=d, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    ckpt = d / (target + ".ckpt")
+    deadline = time.time() + 180
+    while time.time() < deadline and not ckpt.exists() and proc.poll() is None:
+        time.sleep(0.05)
+    if proc.poll() is not None:
+        pytest.skip("the rule finished before it could be killed")
+    time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (d / target).exists() and ckpt.exists()
+    # a killed Snakemake leaves its lock behind: unlock, then the same command again
+    subprocess.run([*cmd, "--unlock"], cwd=d, check=True, capture_output=True)
+    subprocess.run(cmd, cwd=d, check=True, capture_output=True)
+    _compare(_datasets(copies["ref"] / target), d / target)
