@@ -17,9 +17,9 @@ from packings.dem.scene import contact_duration, sphere_mass
 
 # CPU seconds per particle-step, one thread, measured from the default preset's benchmark files
 # (N = 1000): loading branches (mostly below jamming, few contacts) and zoom windows (jammed).
-SECONDS_PER_PARTICLE_STEP = {("load", False): 0.8e-7, ("load", True): 1.8e-7,
-                             ("zoom", False): 0.6e-7, ("zoom", True): 1.8e-7,
-                             ("initial", False): 0.8e-7}
+SECONDS_PER_PARTICLE_STEP = {("load", False): 0.5e-7, ("load", True): 1.6e-7,
+                             ("zoom", False): 0.45e-7, ("zoom", True): 1.8e-7,
+                             ("initial", False): 1.0e-7}
 # larger systems leave the caches: bench_dem.py at N = 4096 (phi = 0.70) runs 1.8x slower per
 # particle-step than N = 1000
 LARGE_SYSTEM_FACTOR = 1.8
