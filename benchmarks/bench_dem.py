@@ -57,25 +57,31 @@ def jammed_state(n: int, phi: float = 0.70, seed: int = 1) -> State:
     return State(x=st.x.copy(), v=st.v.copy(), d=st.d.copy(), box=st.box, box0=st.box)
 
 
-def throughput(state: State, mu: float, threads: int, steps: int, rate: float = 1e-6):
+def throughput(state: State, mu: float, threads: int, steps: int, rate: float = 1e-6,
+               repeats: int = 3):
+    """Best of `repeats` timed runs of `steps` steps (the VM's timings scatter by ~5 %)."""
     numba.set_num_threads(threads)
     st = State(x=state.x.copy(), v=state.v.copy(), d=state.d, box=state.box, box0=state.box0)
     t0 = time.perf_counter()
     sim = Simulation(make_scene(mu), st)
-    for _ in range(20):  # warm-up (and compile, cached on disk after the first run)
-        sim.step(rate)
+    sim.advance(20, rate)  # warm-up (and compile, cached on disk after the first run)
     setup = time.perf_counter() - t0
-    c0 = time.process_time()
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        sim.step(rate)
-    wall = time.perf_counter() - t0
-    cpu = time.process_time() - c0
+    best = None
+    for _ in range(repeats):
+        rebuilds0 = sim.rebuilds
+        c0 = time.process_time()
+        t0 = time.perf_counter()
+        sim.advance(steps, rate)  # the production path: many steps in compiled code
+        wall = time.perf_counter() - t0
+        cpu = time.process_time() - c0
+        if best is None or wall < best[0]:
+            best = (wall, cpu, sim.rebuilds - rebuilds0)
+    wall, cpu, rebuilds = best
     return {"n": st.n, "mu": mu, "threads": threads, "steps": steps,
             "wall_s": wall, "cpu_s": cpu, "setup_s": setup,
             "particle_steps_per_s": st.n * steps / wall,
             "ns_per_particle_step": 1e9 * wall / (st.n * steps),
-            "pairs_per_particle": sim.nj.shape[0] / st.n, "rebuilds": sim.rebuilds}
+            "pairs_per_particle": sim.nj.shape[0] / st.n, "rebuilds": rebuilds}
 
 
 def main():

@@ -55,21 +55,21 @@ def tangential_viscous(vtx, vty, vtz, gamma_t):
 def coulomb_limit(ftx, fty, ftz, fdx, fdy, fdz, fn, mu, kt):
     """Coulomb criterion with mu_s = mu_d = mu (Luding, Granular Matter 2008).
 
-    (ft) is the trial tangential force, (fd) its viscous part. Returns the limited force, the
-    spring displacement consistent with it when sliding (s = -(f - f_d)/k_t), and a sliding flag.
+    (ft) is the trial tangential force, (fd) its viscous part. Returns the limited force, a
+    sliding flag, and the spring displacement consistent with the limited force
+    (s = -(f - f_d)/k_t; the caller keeps its own spring unless sliding). Written without
+    branches (both outcomes computed, one selected), as the flag is unpredictable.
     """
     limit = mu * fn if fn > 0.0 else 0.0
     mag2 = ftx * ftx + fty * fty + ftz * ftz
-    if mag2 <= limit * limit:
-        return ftx, fty, ftz, False, 0.0, 0.0, 0.0
+    sliding = mag2 > limit * limit
     mag = math.sqrt(mag2)
-    if mag > 0.0:
-        scale = limit / mag
-    else:
-        scale = 0.0
-    gx, gy, gz = ftx * scale, fty * scale, ftz * scale
+    scale = limit / (mag if mag > 0.0 else 1.0)
+    gx = ftx * scale if sliding else ftx
+    gy = fty * scale if sliding else fty
+    gz = ftz * scale if sliding else ftz
     inv_kt = 1.0 / kt
-    return gx, gy, gz, True, -(gx - fdx) * inv_kt, -(gy - fdy) * inv_kt, -(gz - fdz) * inv_kt
+    return gx, gy, gz, sliding, -(gx - fdx) * inv_kt, -(gy - fdy) * inv_kt, -(gz - fdz) * inv_kt
 
 
 # --- particle (body) slots ----------------------------------------------------------------------
@@ -156,8 +156,9 @@ REGISTRY: dict[str, dict[str, Effect]] = {
             (
                 "ftx, fty, ftz, sliding, _lx, _ly, _lz = coulomb_limit("
                 "ftx, fty, ftz, fdx, fdy, fdz, fn, P_mu, P_kt)",
-                "if sliding:",
-                "    nsx, nsy, nsz = _lx, _ly, _lz",
+                "nsx = _lx if sliding else nsx",
+                "nsy = _ly if sliding else nsy",
+                "nsz = _lz if sliding else nsz",
             ),
             ("mu", "kt"), frozenset({"tangential"}), functions=("coulomb_limit",),
             doc="Coulomb limit |f_t| <= mu f_n, mu_s = mu_d = mu",

@@ -233,6 +233,23 @@ def _interval_steps(spec: dict | None, dt: float, rate: float, what: str) -> int
     raise ConfigError(f"output: unknown interval '{kind}' in {what}")
 
 
+# Work units of the pair kernel: rows of the half list grouped into this many blocks of about
+# equal pair counts. Rows are not equally long (a particle owns its partners of higher index), so
+# splitting by particles would give the first thread most of the pairs.
+PAIR_BLOCKS = 64
+
+
+def balanced_blocks(nstart: np.ndarray, nblocks: int = PAIR_BLOCKS) -> np.ndarray:
+    """Row boundaries [0, ..., n] splitting the half list into blocks of about equal pairs."""
+    n = nstart.shape[0] - 1
+    m = int(nstart[-1])
+    if n == 0:
+        return np.zeros(1, dtype=np.int64)
+    targets = np.linspace(0.0, m, min(nblocks, n) + 1)[1:-1]
+    inner = np.searchsorted(nstart, targets, side="left")
+    return np.unique(np.concatenate(([0], inner, [n]))).astype(np.int64)
+
+
 class Simulation:
     """Time stepping of one state with one compiled effect set."""
 
@@ -322,13 +339,9 @@ class Simulation:
             self.slide = np.zeros(0, dtype=np.bool_)
         self.nstart, self.nj = nstart, nj
         self.rstart, self.rk = nbr.reverse_index(nstart, nj, st.n)
+        self.blocks = balanced_blocks(nstart)
         self.fpair = np.zeros((m, 3))
-        self.vir = np.zeros(m)
-        if self.rotation:
-            self.tpi = np.zeros((m, 3))
-            self.tpj = np.zeros((m, 3))
-        else:
-            self.tpi = self.tpj = np.zeros((0, 3))
+        self.tpj = np.zeros((m, 3)) if self.rotation else np.zeros((0, 3))
         self.sref = st.x / st.box
         self.box_ref = st.box
         self.clock[4] = st.box
@@ -343,11 +356,11 @@ class Simulation:
     def _forces(self, erate: float, dt: float) -> None:
         st = self.state
         k = self.kernels
-        k.pair_forces(st.x, st.v, self.w, self.rad, st.box, erate, dt, self.nstart, self.nj,
-                      self.hist, self.slide, self.fpair, self.tpi, self.tpj, self.vir, self.prm)
-        k.finish_forces(st.v, self.w, self.rad, self.inv_m, self.inv_i, self.nstart, self.rstart,
-                        self.rk, self.fpair, self.tpi, self.tpj, self.vir, self.force,
-                        self.torque, self.virp, self.prm, dt)
+        k.pair_forces(st.x, st.v, self.w, self.rad, st.box, erate, dt, self.blocks, self.nstart,
+                      self.nj, self.hist, self.slide, self.fpair, self.tpj, self.force,
+                      self.torque, self.virp, self.prm)
+        k.finish_forces(st.v, self.w, self.rad, self.inv_m, self.inv_i, self.rstart, self.rk,
+                        self.fpair, self.tpj, self.force, self.torque, self.prm, dt)
 
     def _sync_state(self) -> None:
         st, c = self.state, self.clock
@@ -363,8 +376,8 @@ class Simulation:
             n_done, status = k.advance(
                 nsteps - done, erate, p_target, self.clock, self.state.x, self.state.v, self.w,
                 self.rad, self.mass, self.inv_m, self.inv_i, self.force, self.torque, self.sref,
-                self.disp2, self.nstart, self.nj, self.rstart, self.rk, self.hist, self.slide,
-                self.fpair, self.tpi, self.tpj, self.vir, self.virp, self.prm, self.dt,
+                self.disp2, self.blocks, self.nstart, self.nj, self.rstart, self.rk, self.hist,
+                self.slide, self.fpair, self.tpj, self.virp, self.prm, self.dt,
                 self.d_max, self.skin_eff)
             done += n_done
             self._sync_state()
