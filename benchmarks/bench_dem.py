@@ -41,7 +41,7 @@ def make_scene(mu: float):
 
 def jammed_state(n: int, phi: float = 0.70, seed: int = 1) -> State:
     CACHE.mkdir(exist_ok=True)
-    path = CACHE / f"jammed_n{n}_phi{phi}_s{seed}.npz"
+    path = CACHE / f"jammed_n{n}_phi{phi}_s{seed}_morton.npz"
     if path.exists():
         z = np.load(path)
         return State(x=z["x"], v=z["v"], d=z["d"], box=float(z["box"]), box0=float(z["box"]))
@@ -55,6 +55,23 @@ def jammed_state(n: int, phi: float = 0.70, seed: int = 1) -> State:
     print(f"# prepared N={n} phi={st.phi():.4f} in {time.perf_counter() - t0:.1f} s",
           file=sys.stderr)
     return State(x=st.x.copy(), v=st.v.copy(), d=st.d.copy(), box=st.box, box0=st.box)
+
+
+def tiled_state(base: State, reps: int) -> State:
+    """reps^3 periodic copies of a jammed box: an equally jammed box of reps^3 N particles
+    (preparing 1e6 particles by compression would take hours here), renumbered in Morton
+    order as `random_placement` numbers a fresh packing."""
+    from packings.dem.prepare import spatial_order
+
+    shifts = np.array([(a, b, c) for a in range(reps) for b in range(reps) for c in range(reps)],
+                      dtype=np.float64) * base.box
+    x = (base.x[None, :, :] + shifts[:, None, :]).reshape(-1, 3)
+    v = np.tile(base.v, (reps**3, 1))
+    d = np.tile(base.d, reps**3)
+    box = base.box * reps
+    perm = spatial_order(x, box)
+    return State(x=np.ascontiguousarray(x[perm]), v=v[perm].copy(), d=d[perm].copy(), box=box,
+                 box0=box)
 
 
 def throughput(state: State, mu: float, threads: int, steps: int, rate: float = 1e-6,
@@ -102,9 +119,12 @@ def main():
     print(f"# kernel import/compile: {time.perf_counter() - t0:.2f} s (cached on disk after "
           "the first run)")
     if args.scaling:
-        sizes = [1000, 4096, 32768, 262144, 1000000] if not args.quick else [1000, 8000]
-        for n in sizes:
-            st = jammed_state(n)
+        # N = 4096 * reps^3: 4096 ... 884736 (about 1e6)
+        reps_list = [1, 2, 4, 6] if not args.quick else [1, 2]
+        base = jammed_state(4096)
+        for reps in reps_list:
+            st = base if reps == 1 else tiled_state(base, reps)
+            n = st.n
             steps = max(20, int(2e7 / n)) if not args.quick else 200
             rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
             row = throughput(st, 0.1, 1, steps)

@@ -197,7 +197,27 @@ def test_jamming_fraction_falls_as_friction_grows():
 def test_nan_in_state_is_reported_with_particle_and_step(dense):
     st = copy_state(dense)
     st.v[17, 1] = np.nan
+    # refused at the start, naming the particle, before it spreads to its contacts
+    with pytest.raises(NumericalError, match="non-finite velocity of particle 17 at step"):
+        Simulation(scene(), st)
+    # and during a run: the first particle to go non-finite, with the step
+    st = copy_state(dense)
     sim = Simulation(scene(), st)
     sim.step(0.0)
-    with pytest.raises(NumericalError, match="particle 17 at step"):
+    st.x[23, 2] = np.inf
+    with pytest.raises(NumericalError, match=f"position of particle 23 at step {st.step}"):
         sim.check_finite()
+
+
+def test_random_placement_numbers_particles_along_a_space_filling_curve():
+    from packings.dem.prepare import spatial_order
+
+    st = random_placement(3000, 0.5, 1.5, 0.3, 11)
+    assert np.array_equal(spatial_order(st.x, st.box), np.arange(st.n))
+    # consecutive ids are neighbours in space: far closer than two random particles
+    step = np.diff(st.x, axis=0)
+    step -= st.box * np.round(step / st.box)
+    assert np.median(np.linalg.norm(step, axis=1)) < 0.15 * st.box
+    # still a valid placement: no overlaps
+    sim = Simulation(scene(), st)
+    assert sim.observe(0.0, 0)["n_contacts"] == 0

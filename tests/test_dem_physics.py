@@ -124,11 +124,15 @@ def hot_packing():
 
 
 def test_energy_conserved_with_second_order_error(hot_packing):
-    errors = [_energy_error(f, hot_packing) for f in (0.04, 0.02, 0.01)]
-    orders = [math.log2(errors[i] / errors[i + 1]) for i in range(2)]
-    assert errors[-1] < 1e-3
-    for order in orders:
-        assert 1.7 < order < 2.4, (errors, orders)
+    # The worst energy drift over a run is set by whichever collision happens to be resolved
+    # worst, so the ratio between two neighbouring time steps scatters (1.4 ... 2.7 measured);
+    # the order is the log-log slope fitted over a factor 8 in dt.
+    fractions = (0.04, 0.02, 0.01, 0.005)
+    errors = [_energy_error(f, hot_packing) for f in fractions]
+    assert errors[-1] < 1e-5
+    assert all(a > b for a, b in zip(errors, errors[1:], strict=False)), errors
+    order = np.polyfit(np.log(fractions), np.log(errors), 1)[0]
+    assert 1.8 < order < 2.2, (errors, order)
 
 
 @pytest.mark.parametrize("mu", [0.0, 0.5])

@@ -311,6 +311,7 @@ class Simulation:
             )
             if missing:
                 raise NumericalError(f"restart: {missing} stored contacts are not in the list")
+        self._check_values_finite()  # a bad input is named before it spreads to neighbours
         if state.force is None:
             self._forces(0.0, 0.0)  # initial forces without changing springs or velocities
 
@@ -447,7 +448,7 @@ class Simulation:
             f"{self.state.step} (allowed < {MAX_RELATIVE_OVERLAP}): far outside the soft-sphere "
             "regime (initial overlaps, or too fast a compression / too large a time step)")
 
-    def check_finite(self) -> None:
+    def _check_values_finite(self) -> None:
         st = self.state
         for name, arr in (("position", st.x), ("velocity", st.v), ("force", self.force),
                           ("angular velocity", self.w)):
@@ -457,6 +458,12 @@ class Simulation:
                     f"non-finite {name} of particle {int(bad[0])} at step {st.step} "
                     f"(t = {st.t:.6g}); check the time step and the initial overlaps"
                 )
+
+    def check_finite(self) -> None:
+        """Raise NumericalError naming the particle and step on non-finite values or a
+        blow-up (a particle moving more than a tenth of a diameter per step)."""
+        self._check_values_finite()
+        st = self.state
         if self.fpair.size:
             vmax = float(np.abs(st.v).max()) if st.n else 0.0
             if vmax * self.dt > 0.1 * self.d_max:

@@ -80,6 +80,28 @@ def _rsa(d, box, seed_positions, max_tries):
     return x, 0
 
 
+def _spread_bits(v: np.ndarray) -> np.ndarray:
+    """Bits of v (< 2**21) moved to every third position: the 3D Morton interleave."""
+    v = v.astype(np.uint64) & np.uint64(0x1FFFFF)
+    for shift, mask in ((32, 0x1F00000000FFFF), (16, 0x1F0000FF0000FF), (8, 0x100F00F00F00F00F),
+                        (4, 0x10C30C30C30C30C3), (2, 0x1249249249249249)):
+        v = (v | (v << np.uint64(shift))) & np.uint64(mask)
+    return v
+
+
+def spatial_order(x: np.ndarray, box: float, cell: float = 1.0) -> np.ndarray:
+    """Permutation putting particles in Morton (Z-curve) order of cells of side ~`cell`.
+
+    Neighbours then have nearby indices, so the pair loop reads positions and velocities from
+    a few cache lines instead of all over memory (the cost per particle-step stays flat up to
+    large N), and the half list's rows are of similar length."""
+    ncell = max(1, min(int(box / cell), 2**21))
+    c = np.minimum((x / (box / ncell)).astype(np.int64), ncell - 1)
+    key = _spread_bits(c[:, 0]) << np.uint64(2) | _spread_bits(c[:, 1]) << np.uint64(1) \
+        | _spread_bits(c[:, 2])
+    return np.argsort(key, kind="stable")
+
+
 def random_diameters(count: int, d_min: float, d_max: float, seed: int) -> np.ndarray:
     """Diameters uniform on [d_min, d_max] (the paper: homogeneous distribution, width 3)."""
     rng = np.random.default_rng(seed)
@@ -87,7 +109,8 @@ def random_diameters(count: int, d_min: float, d_max: float, seed: int) -> np.nd
 
 
 def random_placement(count: int, d_min: float, d_max: float, phi: float, seed: int) -> State:
-    """Non-overlapping random placement at volume fraction `phi` (<= 0.35) in a cubic box."""
+    """Non-overlapping random placement at volume fraction `phi` (<= 0.35) in a cubic box,
+    particles numbered in Morton order of their positions (see `spatial_order`)."""
     if phi > 0.35:
         raise ConfigError(f"initial.phi_start = {phi}: random placement needs <= 0.35")
     d = random_diameters(count, d_min, d_max, seed)
@@ -102,7 +125,10 @@ def random_placement(count: int, d_min: float, d_max: float, phi: float, seed: i
     x, status = _rsa(d, box, pool, tries)
     if status != 0:
         raise ConfigError(f"random placement at phi = {phi} failed (code {status}); lower phi_start")
-    return State(x=x, v=np.zeros((count, 3)), d=d, box=box, box0=box)
+    # particle ids are labels of a random packing: number them along a space-filling curve
+    perm = spatial_order(x, box)
+    return State(x=np.ascontiguousarray(x[perm]), v=np.zeros((count, 3)), d=d[perm].copy(),
+                 box=box, box0=box)
 
 
 def state_from_csv(path, box: float) -> State:

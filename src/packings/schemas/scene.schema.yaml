@@ -74,7 +74,7 @@ properties:
     type: object
     additionalProperties: false
     properties:
-      skin: {type: number, exclusiveMinimum: 0, default: 0.3, description: "Verlet skin, in mean diameters"}
+      skin: {type: number, exclusiveMinimum: 0, default: 0.2, description: "Verlet skin, in mean diameters (0.2: fastest measured, benchmarks/bench_dem.py)"}
   threads: {type: integer, minimum: 1, maximum: 1024}
   protocol:
     type: array
