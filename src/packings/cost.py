@@ -12,24 +12,45 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from packings import workflow as wf
 from packings.dem.scene import contact_duration, sphere_mass
 
-# CPU seconds per particle-step, one thread, measured from the default preset's benchmark files
-# (N = 1000): loading branches (mostly below jamming, few contacts) and zoom windows (jammed).
-SECONDS_PER_PARTICLE_STEP = {("load", False): 0.5e-7, ("load", True): 1.6e-7,
-                             ("zoom", False): 0.45e-7, ("zoom", True): 1.8e-7,
+# CPU seconds per particle-step, one thread, from the default preset's benchmark files (N = 1000;
+# `python benchmarks/calibrate_cost.py results/default` recomputes them): loading branches (the
+# part below jamming has few contacts, hence cheaper) and zoom windows (jammed).
+SECONDS_PER_PARTICLE_STEP = {("load", False): 3.0e-8, ("load", True): 9.2e-8,
+                             ("zoom", False): 2.8e-8, ("zoom", True): 1.35e-7,
                              ("initial", False): 1.0e-7}
-# larger systems leave the caches: bench_dem.py at N = 4096 (phi = 0.70) runs 1.8x slower per
-# particle-step than N = 1000
-LARGE_SYSTEM_FACTOR = 1.8
+# bench_dem.py at N = 4096 (Morton-numbered, phi = 0.70): 157-166 ns per particle-step, ~1.2x the
+# default's N = 1000 zoom windows
+LARGE_SYSTEM_FACTOR = 1.2
 LARGE_SYSTEM = 4000
-THREAD_SPEEDUP = {1: 1.0, 2: 1.6}
-SECONDS_PER_PARTICLE_FRAME = 3.0e-5  # contact table + HDF5 write of one frame
+THREAD_SPEEDUP = {1: 1.0, 2: 1.8}  # bench_dem.py, mu = 0.1: x1.83
+SECONDS_PER_PARTICLE_FRAME = 1.5e-5  # contact table + HDF5 write of one frame
 SECONDS_PER_PARTICLE_ROW = 2.0e-7  # one series row (observe)
-SECONDS_PER_PARTICLE_TOPOLOGY_FRAME = 2.5e-5  # diagrams + 4 distances per frame
-# p rises by dp over a strain of about dp / DP_DSTRAIN above jamming (measured at p_z = 0.022)
-DP_DSTRAIN = 0.9
+# diagrams, measures and 4 distances per frame: jammed zoom frames, and the mostly unjammed
+# loading frames; for 0 < mu <= 1e-3 the tangential forces are tiny and nearly tied, and the
+# distances of their diagrams cost ~3.5x more (measured 44-73 s against 15 s per zoom run)
+SECONDS_PER_PARTICLE_TOPOLOGY_FRAME = {"zoom": 7.3e-5, "load": 2.9e-5}
+TINY_FRICTION_TOPOLOGY_FACTOR = 3.5
+# dp/d(strain) across the zoom window at p_z = 0.022 (default preset, measured per mu): the
+# strain, hence the steps, a window of width dp needs; linear in mu between the table's points
+DP_DSTRAIN = ((0.0, 1.11), (1e-4, 1.33), (1e-3, 1.26), (0.01, 1.33), (0.1, 1.08), (0.3, 0.99),
+              (0.5, 0.95), (1.0, 0.93))
+
+
+def dp_dstrain(mu: float) -> float:
+    mus = [m for m, _ in DP_DSTRAIN]
+    return float(np.interp(mu, mus, [v for _, v in DP_DSTRAIN]))
+
+
+def _topology_seconds(kind: str, mu: float, frames: int, n: int) -> float:
+    per = SECONDS_PER_PARTICLE_TOPOLOGY_FRAME[kind]
+    if 0.0 < mu <= 1e-3:
+        per *= TINY_FRICTION_TOPOLOGY_FACTOR
+    return frames * n * per
 
 
 @dataclass
@@ -82,11 +103,11 @@ def rule_costs(config: dict) -> list[RuleCost]:
         out.append(RuleCost("load", f"mu={wf.label(mu)}", steps, n * steps, frames,
                             _sim_seconds(n, steps, mu > 0, threads, frames, rows)))
         out.append(RuleCost("topology_load", f"mu={wf.label(mu)}", 0, 0, frames,
-                            frames * n * SECONDS_PER_PARTICLE_TOPOLOGY_FRAME))
-    zoom_strain = float(zoom["dp"]) / DP_DSTRAIN
+                            _topology_seconds("load", float(mu), frames, n)))
     frames = int(zoom["frames"]) + 2
     rows = frames * int(zoom["series_per_frame"])
     for mu, rate in wf.zoom_runs(config):
+        zoom_strain = float(zoom["dp"]) / dp_dstrain(float(mu))
         steps = int(zoom_strain / (float(rate) * dt))
         wc = f"mu={mu}, rate={rate}"
         out.append(RuleCost("zoom", wc, steps, n * steps, frames,
@@ -94,7 +115,7 @@ def rule_costs(config: dict) -> list[RuleCost]:
                                          "zoom")))
         if rate == wf.label(zoom["strain_rate"]):
             out.append(RuleCost("topology_zoom", wc, 0, 0, frames,
-                                frames * n * SECONDS_PER_PARTICLE_TOPOLOGY_FRAME))
+                                _topology_seconds("zoom", float(mu), frames, n)))
     return out
 
 
