@@ -129,7 +129,7 @@ properties:
       loading_rates:
         type: array
         items: {type: number, exclusiveMinimum: 0, maximum: 0.01}
-        default: [1.0e-3, 1.0e-4, 1.0e-5]
+        default: [1.0e-3, 1.0e-4, 1.0e-5, 1.0e-6]
       sizes:
         type: array
         items: {type: integer, minimum: 20}
