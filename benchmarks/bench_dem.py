@@ -1,7 +1,7 @@
 """DEM throughput: particle-steps per second on a jammed packing (phi ~ 0.70).
 
     python benchmarks/bench_dem.py                 # N = 4096, mu = 0 and 0.1, 1 and 2 threads
-    python benchmarks/bench_dem.py --scaling       # cost per particle-step for N = 1e3 ... 1e6
+    python benchmarks/bench_dem.py --scaling       # cost per particle-step, N = 4096 ... 884736
     python benchmarks/bench_dem.py --quick         # smaller, for a smoke check
 
 Prints numbers (and ratios against the mu = 0.1 single-thread baseline measured in the same run);
