@@ -31,8 +31,8 @@ THREAD_SPEEDUP = {1: 1.0, 2: 1.8}  # bench_dem.py, mu = 0.1: x1.83
 SECONDS_PER_PARTICLE_FRAME = 1.5e-5  # contact table + HDF5 write of one frame
 SECONDS_PER_PARTICLE_ROW = 2.0e-7  # one series row (observe)
 # diagrams, measures and 4 distances per frame: jammed zoom frames, and the mostly unjammed
-# loading frames; for 0 < mu <= 1e-3 the tangential forces are tiny and nearly tied, and the
-# distances of their diagrams cost ~3.5x more (measured 44-73 s against 15 s per zoom run)
+# loading frames; for 0 < mu <= 1e-3 consecutive tangential beta1 diagrams match non-locally and
+# ~40 % of their distances go to POT: ~3.5x the cost (measured 44-73 s against 15 s per zoom run)
 SECONDS_PER_PARTICLE_TOPOLOGY_FRAME = {"zoom": 7.3e-5, "load": 2.9e-5}
 TINY_FRICTION_TOPOLOGY_FACTOR = 3.5
 # dp/d(strain) across the zoom window at p_z = 0.022 (default preset, measured per mu): the
