@@ -43,24 +43,73 @@ def test_box_too_small_is_refused():
         Simulation(scene(), st)
 
 
-def _compress(st, threads, mu=0.3, steps=3000):
+def _compress(st, threads, mu=0.3, steps=3000, batch=1):
+    """`steps` steps at a compressing rate, `batch` steps per compiled call (batch > 1 runs the
+    fused sweep, whose next-step kick and drift overlap the force pass)."""
     sc = scene(contact={"mu": mu}, background={"gamma_b": 0.0025, "gamma_br": 0.0005})
     sim = Simulation(sc, st, threads=threads)
-    for _ in range(steps):
-        sim.step(1e-4)
+    done = 0
+    while done < steps:
+        done += sim.advance(min(batch, steps - done), 1e-4)[0]
     return sim
 
 
-def test_one_and_two_threads_give_identical_bits(dense):
-    a = _compress(copy_state(dense), threads=1)
-    b = _compress(copy_state(dense), threads=2)
-    import numba
-
-    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+def _same_bits(a, b):
     for name in ("x", "v"):
         assert np.array_equal(getattr(a.state, name), getattr(b.state, name))
     assert np.array_equal(a.w, b.w)
+    assert np.array_equal(a.force, b.force)
+    assert np.array_equal(a.fpair, b.fpair)
     assert np.array_equal(a.export_state().springs, b.export_state().springs)
+
+
+@pytest.mark.parametrize("batch", [1, 500])
+def test_one_and_two_threads_give_identical_bits(dense, batch):
+    import numba
+
+    a = _compress(copy_state(dense), threads=1, batch=batch)
+    b = _compress(copy_state(dense), threads=2, batch=batch)
+    # two chunks: particles with a reverse partner in the other chunk take the late path
+    assert b.late.shape[0] > 0 or numba.config.NUMBA_NUM_THREADS < 2
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert a.rebuilds > 0
+    _same_bits(a, b)
+
+
+@pytest.mark.parametrize("mu", [0.0, 0.3])
+def test_fused_sweep_equals_one_step_per_call(dense, mu):
+    """Many steps per call (forces, finish and the next kick/drift in one sweep) give the
+    bits of one step per call (separate passes), also across list rebuilds."""
+    import numba
+
+    stepwise = _compress(copy_state(dense), threads=2, mu=mu, steps=1500, batch=1)
+    fused = _compress(copy_state(dense), threads=2, mu=mu, steps=1500, batch=1500)
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert fused.rebuilds == stepwise.rebuilds > 0
+    assert fused.state.step == stepwise.state.step == dense.step + 1500
+    _same_bits(stepwise, fused)
+
+
+def test_sweep_plan_covers_every_particle_once():
+    from packings.dem.engine import sweep_plan
+
+    st = packing(n=300, phi=0.6, seed=5)
+    sim = Simulation(scene(), st)
+    first = nbr.first_reverse_partner(sim.nstart, sim.nj, st.n)
+    for chunks in (1, 2, 3):
+        c, blocks, ready, late = sweep_plan(sim.nstart, first, chunks, block=64)
+        assert blocks[0] == 0 and blocks[-1] == st.n and np.all(np.diff(blocks) > 0)
+        assert c[0] == 0 and c[-1] == blocks.shape[0] - 1 and c.shape[0] == chunks + 1
+        assert np.all(np.diff(blocks) <= 64)
+        assert np.array_equal(np.sort(np.concatenate([np.flatnonzero(ready), late])),
+                              np.arange(st.n))
+        # a ready particle's partners of lower index all lie in its own chunk
+        lo = np.zeros(st.n, dtype=np.int64)
+        for q in range(chunks):
+            lo[blocks[c[q]]:blocks[c[q + 1]]] = blocks[c[q]]
+        owner = np.repeat(np.arange(st.n), np.diff(sim.nstart))
+        assert np.all(owner[ready[sim.nj]] >= lo[sim.nj[ready[sim.nj]]])
+        assert (late.shape[0] == 0) == (chunks == 1)
 
 
 def test_restart_from_frame_is_bit_exact(dense, tmp_path):

@@ -237,6 +237,9 @@ def _interval_steps(spec: dict | None, dt: float, rate: float, what: str) -> int
 # equal pair counts. Rows are not equally long (a particle owns its partners of higher index), so
 # splitting by particles would give the first thread most of the pairs.
 PAIR_BLOCKS = 64
+# rows per block of the fused sweep: a block's pair and particle data (~0.5 kB per particle)
+# stay in a core's L2 cache between its pair pass and its finish
+SWEEP_BLOCK = 2048
 
 
 def balanced_blocks(nstart: np.ndarray, nblocks: int = PAIR_BLOCKS) -> np.ndarray:
@@ -248,6 +251,26 @@ def balanced_blocks(nstart: np.ndarray, nblocks: int = PAIR_BLOCKS) -> np.ndarra
     targets = np.linspace(0.0, m, min(nblocks, n) + 1)[1:-1]
     inner = np.searchsorted(nstart, targets, side="left")
     return np.unique(np.concatenate(([0], inner, [n]))).astype(np.int64)
+
+
+def sweep_plan(nstart: np.ndarray, first_partner: np.ndarray, nchunks: int,
+               block: int = SWEEP_BLOCK):
+    """Plan of the fused force sweep: `nchunks` chunks of about equal pair counts, each cut into
+    row blocks of at most `block` particles (chunks[c]..chunks[c+1] index `sblocks`). A particle
+    is `ready` when its first reverse partner lies in its own chunk; the others are `late`."""
+    n = nstart.shape[0] - 1
+    bounds = balanced_blocks(nstart, max(1, nchunks))
+    sblocks = [0]
+    chunks = [0]
+    chunk_lo = np.zeros(n, dtype=np.int64)
+    for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
+        chunk_lo[lo:hi] = lo
+        cuts = np.linspace(lo, hi, max(1, -(-(hi - lo) // block)) + 1).round().astype(np.int64)
+        sblocks.extend(int(c) for c in cuts[1:])
+        chunks.append(len(sblocks) - 1)
+    ready = first_partner >= chunk_lo
+    late = np.flatnonzero(~ready).astype(np.int64)
+    return (np.array(chunks, dtype=np.int64), np.array(sblocks, dtype=np.int64), ready, late)
 
 
 class Simulation:
@@ -341,12 +364,22 @@ class Simulation:
         self.nstart, self.nj = nstart, nj
         self.rstart, self.rk = nbr.reverse_index(nstart, nj, st.n)
         self.blocks = balanced_blocks(nstart)
+        self._plan_sweep()
         self.fpair = np.zeros((m, 3))
         self.tpj = np.zeros((m, 3)) if self.rotation else np.zeros((0, 3))
         self.sref = st.x / st.box
         self.box_ref = st.box
         self.clock[4] = st.box
         self.rebuilds += 0 if initial else 1
+
+    def _plan_sweep(self) -> None:
+        """Chunks (one per thread, equal pair counts) of cache-sized row blocks for `sweep`, and
+        which particles it can finish inside their chunk (performance only: any plan gives
+        the same bits)."""
+        self._sweep_threads = nb.get_num_threads()
+        first = nbr.first_reverse_partner(self.nstart, self.nj, self.state.n)
+        self.chunks, self.sblocks, self.ready, self.late = sweep_plan(
+            self.nstart, first, self._sweep_threads)
 
     def _list_valid(self) -> bool:
         st = self.state
@@ -372,12 +405,15 @@ class Simulation:
         compresses), in compiled code. Stops early (status 2) at the first step whose pressure
         reaches `p_target` > 0. Returns (steps done, status)."""
         k = self.kernels
+        if nb.get_num_threads() != self._sweep_threads:
+            self._plan_sweep()
         done = 0
         while done < nsteps:
             n_done, status = k.advance(
                 nsteps - done, erate, p_target, self.clock, self.state.x, self.state.v, self.w,
                 self.rad, self.mass, self.inv_m, self.inv_i, self.force, self.torque, self.sref,
-                self.disp2, self.blocks, self.nstart, self.nj, self.rstart, self.rk, self.hist,
+                self.disp2, self.chunks, self.sblocks, self.ready, self.late, self.nstart,
+                self.nj, self.rstart, self.rk, self.hist,
                 self.slide, self.fpair, self.tpj, self.virp, self.prm, self.dt,
                 self.d_max, self.skin_eff)
             done += n_done

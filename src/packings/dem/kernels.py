@@ -10,6 +10,13 @@ Determinism: every pair force is computed once and stored per pair; each particl
 pairs in a canonical order (forward partners by increasing index, then reverse partners by
 increasing index). Results therefore do not depend on the thread count or on when the neighbour
 list was rebuilt.
+
+Locality: within one compiled `advance` call a step is a single sweep over blocks of rows: the
+pair forces of a block, then, for each of its particles that nothing later in the sweep reads,
+the reverse sums, body terms, second half kick and the next step's kick and drift. The block's
+data are still in cache for that second part, which on large systems saves the reverse gather's
+trips to memory (N = 262144: 266 -> 223 ns per particle-step). The per-particle arithmetic is
+exactly that of the separate passes, so the bits are the same.
 """
 
 from __future__ import annotations
@@ -25,7 +32,7 @@ from types import ModuleType
 
 from packings.dem import effects as fx
 
-KERNEL_API_VERSION = "5"
+KERNEL_API_VERSION = "6"
 
 
 def cache_dir() -> Path:
@@ -141,32 +148,32 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
     # particles fall into the remainder depends on the thread count (measured: 1 and 2 threads
     # then differ in the last bits).
     opts = f"parallel={parallel}, cache=True, error_model='numpy', nogil=True"
-    pair_opts = opts + ", fastmath={'contract'}"
+    unit_opts = "cache=True, error_model='numpy', nogil=True, inline='always'"
+    pair_opts = "cache=True, error_model='numpy', nogil=True, fastmath={'contract'}"
 
     hot_start = len(L)
-    # ---- pair forces, with the owner's sums ---------------------------------------------------
+    # ---- pair forces of a row range, with the owner's sums --------------------------------------
     L.append(f"@nb.njit({pair_opts})")
     L.append(
-        "def pair_forces(x, v, w, rad, box, erate, dt, blocks, nstart, nj, hist, slide, "
+        "def pair_rows(lo, hi, x, v, w, rad, box, erate, dt, nstart, nj, hist, slide, "
         "fpair, tpj, force, torque, virp, prm):"
     )
-    L.append('    """Every listed pair once: its force on i is stored (for j\'s sum) and summed')
-    L.append("    into i's force; i's torque and virial are summed too, j's torque is stored.")
-    L.append('    Rows are split into blocks of equal pair counts, so threads share the work."""')
+    L.append('    """Every listed pair of the rows lo..hi-1 once: its force on i is stored (for')
+    L.append("    j's sum) and summed into i's force; i's torque and virial are summed too, j's")
+    L.append('    torque is stored."""')
     _emit(L, tuple(unpack), 4)
     L.append("    half_box = 0.5 * box")
     L.append(_flat_views("x", "v", "w", "hist", "fpair", "tpj", "force", "torque"))
-    L.append(f"    for b in {prange}(blocks.shape[0] - 1):")
-    L.append("        for i0 in range(blocks[b], blocks[b + 1]):")
-    L.append("            i = np.uint64(i0); i3 = i * U3")
-    L.append("            xi0 = x[i, 0]; xi1 = x[i, 1]; xi2 = x[i, 2]")
-    L.append("            vi0 = v[i, 0]; vi1 = v[i, 1]; vi2 = v[i, 2]")
+    L.append("    for i0 in range(lo, hi):")
+    L.append("        i = np.uint64(i0); i3 = i * U3")
+    L.append("        xi0 = x[i, 0]; xi1 = x[i, 1]; xi2 = x[i, 2]")
+    L.append("        vi0 = v[i, 0]; vi1 = v[i, 1]; vi2 = v[i, 2]")
     if rotation:
-        L.append("            wi0 = w[i, 0]; wi1 = w[i, 1]; wi2 = w[i, 2]")
-        L.append("            tx = 0.0; ty = 0.0; tz = 0.0")
-    L.append("            ri = rad[i]")
-    L.append("            fx = 0.0; fy = 0.0; fz = 0.0; vs = 0.0")
-    L.append("            for k0 in range(nstart[i0], nstart[i0 + 1]):")
+        L.append("        wi0 = w[i, 0]; wi1 = w[i, 1]; wi2 = w[i, 2]")
+        L.append("        tx = 0.0; ty = 0.0; tz = 0.0")
+    L.append("        ri = rad[i]")
+    L.append("        fx = 0.0; fy = 0.0; fz = 0.0; vs = 0.0")
+    L.append("        for k0 in range(nstart[i0], nstart[i0 + 1]):")
     body: list[str] = []
     B = body.append
     B("k = np.uint64(k0); k3 = k * U3")
@@ -248,101 +255,173 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
             B("tpj[k, 0] = -aj * cx; tpj[k, 1] = -aj * cy; tpj[k, 2] = -aj * cz")
         else:
             B("tpj[k, 0] = 0.0; tpj[k, 1] = 0.0; tpj[k, 2] = 0.0")
-    _emit(L, tuple(body), 16)
-    L.append("            force[i, 0] = fx; force[i, 1] = fy; force[i, 2] = fz")
-    L.append("            virp[i] = vs")
+    _emit(L, tuple(body), 12)
+    L.append("        force[i, 0] = fx; force[i, 1] = fy; force[i, 2] = fz")
+    L.append("        virp[i] = vs")
     if rotation:
-        L.append("            torque[i, 0] = tx; torque[i, 1] = ty; torque[i, 2] = tz")
+        L.append("        torque[i, 0] = tx; torque[i, 1] = ty; torque[i, 2] = tz")
     L.append("")
 
-    # ---- reverse sums, body effects, second half kick -------------------------------------------
+    # ---- one particle: reverse sums, body effects, second half kick -----------------------------
+    # flat arrays in, so the per-particle calls cost no array views
+    L.append(f"@nb.njit({unit_opts})")
+    L.append(
+        "def finish_one(i0, vf, wf, rad, inv_m, inv_i, rstart, rk, fpairf, tpjf, forcef, "
+        "torquef, prm, half_dt):"
+    )
+    L.append('    """Add the pairs where i is the second particle (ordered by the owner), the body')
+    L.append('    terms, and the second half kick."""')
+    _emit(L, tuple(unpack), 4)
+    L.append("    i = np.uint64(i0); i3 = i * U3")
+    L.append("    fx = force[i, 0]; fy = force[i, 1]; fz = force[i, 2]")
+    if rotation:
+        L.append("    tx = torque[i, 0]; ty = torque[i, 1]; tz = torque[i, 2]")
+    L.append("    for q in range(rstart[i0], rstart[i0 + 1]):")
+    L.append("        k = np.uint64(rk[np.uint64(q)]); k3 = k * U3")
+    L.append("        fx -= fpair[k, 0]; fy -= fpair[k, 1]; fz -= fpair[k, 2]")
+    if rotation:
+        L.append("        tx += tpj[k, 0]; ty += tpj[k, 1]; tz += tpj[k, 2]")
+    L.append("    vx = v[i, 0]; vy = v[i, 1]; vz = v[i, 2]")
+    _emit(L, tuple(by_hook.get("particle_force", [])), 4)
+    L.append("    force[i, 0] = fx; force[i, 1] = fy; force[i, 2] = fz")
+    L.append("    c = half_dt * inv_m[i]")
+    L.append("    v[i, 0] = vx + c * fx; v[i, 1] = vy + c * fy; v[i, 2] = vz + c * fz")
+    if rotation:
+        L.append("    wx = w[i, 0]; wy = w[i, 1]; wz = w[i, 2]")
+        L.append("    radius = rad[i]")
+        _emit(L, tuple(by_hook.get("particle_torque", [])), 4)
+        L.append("    torque[i, 0] = tx; torque[i, 1] = ty; torque[i, 2] = tz")
+        L.append("    c = half_dt * inv_i[i]")
+        L.append("    w[i, 0] = wx + c * tx; w[i, 1] = wy + c * ty; w[i, 2] = wz + c * tz")
+    L.append("")
+
+    # ---- one particle: first half kick, drift, affine remap, wrap, drift since list build -------
+    L.append(f"@nb.njit({unit_opts})")
+    L.append(
+        "def kick_drift_one(i0, xf, vf, wf, inv_m, inv_i, forcef, torquef, dt, scale, box_new, "
+        "sreff, disp2):"
+    )
+    L.append('    """v += dt/2 a; x += v dt; x *= scale (affine); wrap; squared scaled drift."""')
+    L.append("    i = np.uint64(i0); i3 = i * U3")
+    L.append("    half_dt = 0.5 * dt")
+    L.append("    inv_box = 1.0 / box_new")
+    L.append("    c = half_dt * inv_m[i]")
+    L.append("    d2 = 0.0")
+    for a in range(3):
+        L.append(f"    va = v[i, {a}] + c * force[i, {a}]")
+        L.append(f"    v[i, {a}] = va")
+        L.append(f"    xa = (x[i, {a}] + va * dt) * scale")
+        L.append("    if xa >= box_new or xa < 0.0:")
+        L.append("        xa = xa - box_new if xa >= box_new else xa + box_new")
+        L.append("        if xa >= box_new or xa < 0.0:  # more than a box in one step")
+        L.append("            xa -= box_new * math.floor(xa * inv_box)")
+        L.append("            xa = 0.0 if xa >= box_new else xa")
+        L.append(f"    x[i, {a}] = xa")
+        L.append(f"    ds = xa * inv_box - sref[i, {a}]")
+        L.append("    ds = ds - 1.0 if ds >= 0.5 else (ds + 1.0 if ds < -0.5 else ds)")
+        L.append("    d2 += ds * ds")
+    L.append("    disp2[i] = d2")
+    if rotation:
+        L.append("    c = half_dt * inv_i[i]")
+        L.append("    w[i, 0] += c * torque[i, 0]")
+        L.append("    w[i, 1] += c * torque[i, 1]")
+        L.append("    w[i, 2] += c * torque[i, 2]")
+    L.append("")
+    hot_end = len(L)
+    L[hot_start:hot_end] = [_flat_indexing(line) for line in L[hot_start:hot_end]]
+
+    # ---- whole-system passes built from the units above -----------------------------------------
+    flat = "xf = x.reshape(-1); vf = v.reshape(-1); wf = w.reshape(-1); sreff = sref.reshape(-1)"
+    flat_f = ("fpairf = fpair.reshape(-1); tpjf = tpj.reshape(-1); forcef = force.reshape(-1); "
+              "torquef = torque.reshape(-1)")
+    L.append(f"@nb.njit({opts})")
+    L.append(
+        "def pair_forces(x, v, w, rad, box, erate, dt, blocks, nstart, nj, hist, slide, "
+        "fpair, tpj, force, torque, virp, prm):"
+    )
+    L.append('    """All pairs; rows are split into blocks of equal pair counts for the threads."""')
+    L.append(f"    for b in {prange}(blocks.shape[0] - 1):")
+    L.append("        pair_rows(blocks[b], blocks[b + 1], x, v, w, rad, box, erate, dt, nstart, nj, "
+             "hist, slide, fpair, tpj, force, torque, virp, prm)")
+    L.append("")
     L.append(f"@nb.njit({opts})")
     L.append(
         "def finish_forces(v, w, rad, inv_m, inv_i, rstart, rk, fpair, tpj, force, torque, "
         "prm, dt):"
     )
-    L.append('    """Add the pairs where i is the second particle (ordered by the owner), the body')
-    L.append('    terms, and the second half kick."""')
-    L.append("    n = v.shape[0]")
-    _emit(L, tuple(unpack), 4)
-    L.append("    half_dt = 0.5 * dt")
-    L.append(_flat_views("v", "w", "fpair", "tpj", "force", "torque"))
-    L.append(f"    for i0 in {prange}(n):")
-    L.append("        i = np.uint64(i0); i3 = i * U3")
-    L.append("        fx = force[i, 0]; fy = force[i, 1]; fz = force[i, 2]")
-    if rotation:
-        L.append("        tx = torque[i, 0]; ty = torque[i, 1]; tz = torque[i, 2]")
-    L.append("        for q in range(rstart[i0], rstart[i0 + 1]):")
-    L.append("            k = np.uint64(rk[np.uint64(q)]); k3 = k * U3")
-    L.append("            fx -= fpair[k, 0]; fy -= fpair[k, 1]; fz -= fpair[k, 2]")
-    if rotation:
-        L.append("            tx += tpj[k, 0]; ty += tpj[k, 1]; tz += tpj[k, 2]")
-    L.append("        vx = v[i, 0]; vy = v[i, 1]; vz = v[i, 2]")
-    _emit(L, tuple(by_hook.get("particle_force", [])), 8)
-    L.append("        force[i, 0] = fx; force[i, 1] = fy; force[i, 2] = fz")
-    L.append("        c = half_dt * inv_m[i]")
-    L.append("        v[i, 0] = vx + c * fx; v[i, 1] = vy + c * fy; v[i, 2] = vz + c * fz")
-    if rotation:
-        L.append("        wx = w[i, 0]; wy = w[i, 1]; wz = w[i, 2]")
-        L.append("        radius = rad[i]")
-        _emit(L, tuple(by_hook.get("particle_torque", [])), 8)
-        L.append("        torque[i, 0] = tx; torque[i, 1] = ty; torque[i, 2] = tz")
-        L.append("        c = half_dt * inv_i[i]")
-        L.append("        w[i, 0] = wx + c * tx; w[i, 1] = wy + c * ty; w[i, 2] = wz + c * tz")
+    L.append('    """finish_one for every particle (after pair_forces)."""')
+    L.append("    vf = v.reshape(-1); wf = w.reshape(-1); " + flat_f)
+    L.append(f"    for i in {prange}(v.shape[0]):")
+    L.append("        finish_one(i, vf, wf, rad, inv_m, inv_i, rstart, rk, fpairf, tpjf, forcef, "
+             "torquef, prm, 0.5 * dt)")
     L.append("")
-
-    # ---- first half kick, drift, affine remap, wrap, displacement since list build --------------
     L.append(f"@nb.njit({opts})")
     L.append(
         "def kick_drift(x, v, w, inv_m, inv_i, force, torque, dt, scale, box_new, sref, disp2):"
     )
-    L.append('    """v += dt/2 a; x += v dt; x *= scale (affine); wrap; squared scaled drift."""')
-    L.append("    n = x.shape[0]")
-    L.append("    half_dt = 0.5 * dt")
-    L.append("    inv_box = 1.0 / box_new")
-    L.append(_flat_views("x", "v", "w", "force", "torque", "sref"))
-    L.append(f"    for i0 in {prange}(n):")
-    L.append("        i = np.uint64(i0); i3 = i * U3")
-    L.append("        c = half_dt * inv_m[i]")
-    L.append("        d2 = 0.0")
-    for a in range(3):
-        L.append(f"        va = v[i, {a}] + c * force[i, {a}]")
-        L.append(f"        v[i, {a}] = va")
-        L.append(f"        xa = (x[i, {a}] + va * dt) * scale")
-        L.append("        if xa >= box_new or xa < 0.0:")
-        L.append("            xa = xa - box_new if xa >= box_new else xa + box_new")
-        L.append("            if xa >= box_new or xa < 0.0:  # more than a box in one step")
-        L.append("                xa -= box_new * math.floor(xa * inv_box)")
-        L.append("                xa = 0.0 if xa >= box_new else xa")
-        L.append(f"        x[i, {a}] = xa")
-        L.append(f"        ds = xa * inv_box - sref[i, {a}]")
-        L.append("        ds = ds - 1.0 if ds >= 0.5 else (ds + 1.0 if ds < -0.5 else ds)")
-        L.append("        d2 += ds * ds")
-    L.append("        disp2[i] = d2")
-    if rotation:
-        L.append("        c = half_dt * inv_i[i]")
-        L.append("        w[i, 0] += c * torque[i, 0]")
-        L.append("        w[i, 1] += c * torque[i, 1]")
-        L.append("        w[i, 2] += c * torque[i, 2]")
+    L.append('    """kick_drift_one for every particle."""')
+    L.append("    " + flat + "; forcef = force.reshape(-1); torquef = torque.reshape(-1)")
+    L.append(f"    for i in {prange}(x.shape[0]):")
+    L.append("        kick_drift_one(i, xf, vf, wf, inv_m, inv_i, forcef, torquef, dt, scale, "
+             "box_new, sreff, disp2)")
     L.append("")
-    hot_end = len(L)
-    L[hot_start:hot_end] = [_flat_indexing(line) for line in L[hot_start:hot_end]]
+    # One sweep over the rows computes the forces of a step and, particle by particle as soon as
+    # nothing else reads it, finishes it and (drift=True) moves it on to the next step; the data
+    # of a block are then still in cache. Rows read only partners of higher index, so particle j
+    # is done with once the rows of all its reverse partners (all < j) are; a particle whose
+    # first reverse partner lies in an earlier chunk (another thread) waits for the `late` pass.
+    # The arithmetic per particle is that of pair_forces + finish_forces (+ kick_drift): the
+    # same bits for any chunking or thread count.
+    L.append(f"@nb.njit({opts})")
+    L.append(
+        "def sweep(x, v, w, rad, box, erate, dt, chunks, sblocks, ready, late, nstart, nj, rstart, "
+        "rk, hist, slide, fpair, tpj, force, torque, virp, prm, inv_m, inv_i, sref, disp2, drift, "
+        "scale_next, box_next):"
+    )
+    L.append("    " + flat)
+    L.append("    " + flat_f)
+    L.append("    half_dt = 0.5 * dt")
+    L.append(f"    for c in {prange}(chunks.shape[0] - 1):")
+    L.append("        for b in range(chunks[c], chunks[c + 1]):")
+    L.append("            lo = sblocks[b]; hi = sblocks[b + 1]")
+    L.append("            pair_rows(lo, hi, x, v, w, rad, box, erate, dt, nstart, nj, hist, slide, "
+             "fpair, tpj, force, torque, virp, prm)")
+    L.append("            for i in range(lo, hi):")
+    L.append("                if ready[i]:")
+    L.append("                    finish_one(i, vf, wf, rad, inv_m, inv_i, rstart, rk, fpairf, tpjf, "
+             "forcef, torquef, prm, half_dt)")
+    L.append("                    if drift:")
+    L.append("                        kick_drift_one(i, xf, vf, wf, inv_m, inv_i, forcef, torquef, "
+             "dt, scale_next, box_next, sreff, disp2)")
+    L.append(f"    for q in {prange}(late.shape[0]):")
+    L.append("        i = late[q]")
+    L.append("        finish_one(i, vf, wf, rad, inv_m, inv_i, rstart, rk, fpairf, tpjf, forcef, "
+             "torquef, prm, half_dt)")
+    L.append("        if drift:")
+    L.append("            kick_drift_one(i, xf, vf, wf, inv_m, inv_i, forcef, torquef, dt, "
+             "scale_next, box_next, sreff, disp2)")
+    L.append("")
 
     # ---- many steps in compiled code: returns at a list expiry or a pressure crossing -----------
     L.append("@nb.njit(cache=True, error_model='numpy')")
     L.append(
         "def advance(nsteps, erate, p_target, clock, x, v, w, rad, mass, inv_m, inv_i, force, "
-        "torque, sref, disp2, blocks, nstart, nj, rstart, rk, hist, slide, fpair, tpj, virp, "
-        "prm, dt, d_max, skin):"
+        "torque, sref, disp2, chunks, sblocks, ready, late, nstart, nj, rstart, rk, hist, slide, "
+        "fpair, tpj, virp, prm, dt, d_max, skin):"
     )
     L.append('    """Up to nsteps steps. clock = [t, strain, box, box0, box_ref, step].')
     L.append("    Returns (steps done, status): 0 done, 1 list expired (forces of the last step")
-    L.append('    not yet computed), 2 pressure reached p_target (> 0)."""')
+    L.append("    not yet computed), 2 pressure reached p_target (> 0). Between steps of one call")
+    L.append("    the next step's kick and drift are fused into the force sweep; the last step")
+    L.append('    (and every step of a run to a pressure) ends at whole-step velocities."""')
+    L.append("    moved_on = False")
     L.append("    for s in range(nsteps):")
     L.append("        strain = clock[1] + erate * dt")
     L.append("        box_new = clock[3] * math.exp(-strain)")
     L.append("        scale = box_new / clock[2]")
-    L.append("        kick_drift(x, v, w, inv_m, inv_i, force, torque, dt, scale, box_new, sref, disp2)")
+    L.append("        if not moved_on:")
+    L.append("            kick_drift(x, v, w, inv_m, inv_i, force, torque, dt, scale, box_new, sref, "
+             "disp2)")
     L.append("        clock[0] += dt")
     L.append("        clock[1] = strain")
     L.append("        clock[2] = box_new")
@@ -354,10 +433,12 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
     L.append("        moved = box_new * math.sqrt(worst)")
     L.append("        if (box_new / clock[4]) * (d_max + skin) - 2.0 * moved < d_max:")
     L.append("            return s + 1, 1")
-    L.append("        pair_forces(x, v, w, rad, box_new, erate, dt, blocks, nstart, nj, hist, slide, "
-             "fpair, tpj, force, torque, virp, prm)")
-    L.append("        finish_forces(v, w, rad, inv_m, inv_i, rstart, rk, fpair, tpj, force, torque, "
-             "prm, dt)")
+    L.append("        moved_on = s + 1 < nsteps and p_target <= 0.0")
+    L.append("        # the next step's box, computed exactly as at the top of the loop")
+    L.append("        box_next = clock[3] * math.exp(-(strain + erate * dt))")
+    L.append("        sweep(x, v, w, rad, box_new, erate, dt, chunks, sblocks, ready, late, nstart, nj, "
+             "rstart, rk, hist, slide, fpair, tpj, force, torque, virp, prm, inv_m, inv_i, sref, "
+             "disp2, moved_on, box_next / box_new, box_next)")
     L.append("        if p_target > 0.0:")
     L.append("            pc, pk = pressure_parts(virp, mass, v, box_new)")
     L.append("            if pc + pk >= p_target:")

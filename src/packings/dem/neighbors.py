@@ -127,6 +127,18 @@ def reverse_index(nstart, nj, n):
     return rstart, rk
 
 
+@nb.njit(cache=True)
+def first_reverse_partner(nstart, nj, n):
+    """For each particle j, the smallest i < j listed with it (j itself when there is none)."""
+    first = np.arange(n)
+    for i in range(n):
+        for k in range(nstart[i], nstart[i + 1]):
+            j = nj[k]
+            if first[j] > i:
+                first[j] = i
+    return first
+
+
 @nb.njit(cache=True, parallel=True)
 def transfer_history(old_start, old_j, old_hist, old_slide, new_start, new_j, new_hist, new_slide):
     """Copy springs of pairs present in both lists (rows sorted by j); others start at zero."""
