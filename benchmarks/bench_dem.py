@@ -1,7 +1,7 @@
 """DEM throughput: particle-steps per second on a jammed packing (phi ~ 0.70).
 
     python benchmarks/bench_dem.py                 # N = 4096, mu = 0 and 0.1, 1 and 2 threads
-    python benchmarks/bench_dem.py --scaling       # cost per particle-step, N = 4096 ... 884736
+    python benchmarks/bench_dem.py --scaling       # cost per particle-step, N = 1000 ... 884736
     python benchmarks/bench_dem.py --quick         # smaller, for a smoke check
 
 Prints numbers (and ratios against the mu = 0.1 single-thread baseline measured in the same run);
@@ -119,11 +119,11 @@ def main():
     print(f"# kernel import/compile: {time.perf_counter() - t0:.2f} s (cached on disk after "
           "the first run)")
     if args.scaling:
-        # N = 4096 * reps^3: 4096 ... 884736 (about 1e6)
-        reps_list = [1, 2, 4, 6] if not args.quick else [1, 2]
+        # N = 1000, then 4096 * reps^3: 4096 ... 884736 (about 1e6)
+        reps_list = [0, 1, 2, 4, 6] if not args.quick else [1, 2]
         base = jammed_state(4096)
         for reps in reps_list:
-            st = base if reps == 1 else tiled_state(base, reps)
+            st = jammed_state(1000) if reps == 0 else base if reps == 1 else tiled_state(base, reps)
             n = st.n
             steps = max(20, int(2e7 / n)) if not args.quick else 200
             rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
@@ -134,10 +134,13 @@ def main():
             print(f"N={n:>8d} mu=0.1 1 thread: {row['ns_per_particle_step']:.1f} ns/particle-step"
                   f"  {row['particle_steps_per_s']:.3g} particle-steps/s"
                   f"  max RSS {row['max_rss_mb']:.0f} MB", flush=True)
-        base = rows[0]["ns_per_particle_step"]
+        ref = next(r for r in rows if r["n"] == 4096)["ns_per_particle_step"]
+        low = min(r["ns_per_particle_step"] for r in rows)
         for r in rows:
-            print(f"  N={r['n']:>8d}: cost ratio vs N={rows[0]['n']}: "
-                  f"{r['ns_per_particle_step'] / base:.2f}")
+            print(f"  N={r['n']:>8d}: cost ratio vs N=4096: {r['ns_per_particle_step'] / ref:.2f}"
+                  f", vs the cheapest N: {r['ns_per_particle_step'] / low:.2f}")
+        print(f"  spread over N (max/min cost per particle-step): "
+              f"{max(r['ns_per_particle_step'] for r in rows) / low:.2f}")
     else:
         n = 1000 if args.quick else args.n
         st = jammed_state(n)

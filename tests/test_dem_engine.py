@@ -43,11 +43,13 @@ def test_box_too_small_is_refused():
         Simulation(scene(), st)
 
 
-def _compress(st, threads, mu=0.3, steps=3000, batch=1):
-    """`steps` steps at a compressing rate, `batch` steps per compiled call (batch > 1 runs the
-    fused sweep, whose next-step kick and drift overlap the force pass)."""
+def _compress(st, threads, mu=0.3, steps=3000, batch=1, fused=True):
+    """`steps` steps at a compressing rate, `batch` steps per compiled call. With `fused` (the
+    default only for large N) a call of batch > 1 steps does the next step's kick and drift
+    inside the force sweep."""
     sc = scene(contact={"mu": mu}, background={"gamma_b": 0.0025, "gamma_br": 0.0005})
     sim = Simulation(sc, st, threads=threads)
+    sim.fused = fused
     done = 0
     while done < steps:
         done += sim.advance(min(batch, steps - done), 1e-4)[0]
@@ -63,12 +65,12 @@ def _same_bits(a, b):
     assert np.array_equal(a.export_state().springs, b.export_state().springs)
 
 
-@pytest.mark.parametrize("batch", [1, 500])
-def test_one_and_two_threads_give_identical_bits(dense, batch):
+@pytest.mark.parametrize("batch, fused", [(1, False), (500, False), (500, True)])
+def test_one_and_two_threads_give_identical_bits(dense, batch, fused):
     import numba
 
-    a = _compress(copy_state(dense), threads=1, batch=batch)
-    b = _compress(copy_state(dense), threads=2, batch=batch)
+    a = _compress(copy_state(dense), threads=1, batch=batch, fused=fused)
+    b = _compress(copy_state(dense), threads=2, batch=batch, fused=fused)
     # two chunks: particles with a reverse partner in the other chunk take the late path
     assert b.late.shape[0] > 0 or numba.config.NUMBA_NUM_THREADS < 2
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
@@ -77,13 +79,13 @@ def test_one_and_two_threads_give_identical_bits(dense, batch):
 
 
 @pytest.mark.parametrize("mu", [0.0, 0.3])
-def test_fused_sweep_equals_one_step_per_call(dense, mu):
-    """Many steps per call (forces, finish and the next kick/drift in one sweep) give the
-    bits of one step per call (separate passes), also across list rebuilds."""
+def test_fused_sweep_equals_separate_passes(dense, mu):
+    """The fused sweep (forces, finish and the next kick/drift in one pass over the rows)
+    gives the bits of separate passes, also across list rebuilds."""
     import numba
 
-    stepwise = _compress(copy_state(dense), threads=2, mu=mu, steps=1500, batch=1)
-    fused = _compress(copy_state(dense), threads=2, mu=mu, steps=1500, batch=1500)
+    stepwise = _compress(copy_state(dense), threads=2, mu=mu, steps=1500, batch=1500, fused=False)
+    fused = _compress(copy_state(dense), threads=2, mu=mu, steps=1500, batch=1500, fused=True)
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     assert fused.rebuilds == stepwise.rebuilds > 0
     assert fused.state.step == stepwise.state.step == dense.step + 1500

@@ -240,6 +240,9 @@ PAIR_BLOCKS = 64
 # rows per block of the fused sweep: a block's pair and particle data (~0.5 kB per particle)
 # stay in a core's L2 cache between its pair pass and its finish
 SWEEP_BLOCK = 2048
+# the fused sweep pays off once the pair data outgrow the caches; below this size the separate
+# passes were as fast or a few per cent faster (same bits either way)
+SWEEP_MIN_PARTICLES = 16384
 
 
 def balanced_blocks(nstart: np.ndarray, nblocks: int = PAIR_BLOCKS) -> np.ndarray:
@@ -324,6 +327,7 @@ class Simulation:
         self.disp2 = np.zeros(n)
         self.counts = np.zeros(n, dtype=np.int64)
         self.rebuilds = 0
+        self.fused = n >= SWEEP_MIN_PARTICLES
         self.clock = np.array([state.t, state.strain, state.box, state.box0, state.box, state.step],
                               dtype=np.float64)
         self._build(initial=True)
@@ -412,7 +416,8 @@ class Simulation:
             n_done, status = k.advance(
                 nsteps - done, erate, p_target, self.clock, self.state.x, self.state.v, self.w,
                 self.rad, self.mass, self.inv_m, self.inv_i, self.force, self.torque, self.sref,
-                self.disp2, self.chunks, self.sblocks, self.ready, self.late, self.nstart,
+                self.disp2, self.fused, self.blocks, self.chunks, self.sblocks, self.ready,
+                self.late, self.nstart,
                 self.nj, self.rstart, self.rk, self.hist,
                 self.slide, self.fpair, self.tpj, self.virp, self.prm, self.dt,
                 self.d_max, self.skin_eff)

@@ -14,9 +14,10 @@ list was rebuilt.
 Locality: within one compiled `advance` call a step is a single sweep over blocks of rows: the
 pair forces of a block, then, for each of its particles that nothing later in the sweep reads,
 the reverse sums, body terms, second half kick and the next step's kick and drift. The block's
-data are still in cache for that second part, which on large systems saves the reverse gather's
-trips to memory (N = 262144: 266 -> 223 ns per particle-step). The per-particle arithmetic is
-exactly that of the separate passes, so the bits are the same.
+data are still in cache for that second part, and x, v and the forces are read and written once
+per step instead of three times (benchmarks/bench_dem.py --scaling, old and new code run
+alternately: N = 262144 270 -> 245-253 ns per particle-step, N = 884736 271 -> 225-241). The
+per-particle arithmetic is exactly that of the separate passes, so the bits are the same.
 """
 
 from __future__ import annotations
@@ -151,29 +152,19 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
     unit_opts = "cache=True, error_model='numpy', nogil=True, inline='always'"
     pair_opts = "cache=True, error_model='numpy', nogil=True, fastmath={'contract'}"
 
-    hot_start = len(L)
-    # ---- pair forces of a row range, with the owner's sums --------------------------------------
-    L.append(f"@nb.njit({pair_opts})")
-    L.append(
-        "def pair_rows(lo, hi, x, v, w, rad, box, erate, dt, nstart, nj, hist, slide, "
-        "fpair, tpj, force, torque, virp, prm):"
-    )
-    L.append('    """Every listed pair of the rows lo..hi-1 once: its force on i is stored (for')
-    L.append("    j's sum) and summed into i's force; i's torque and virial are summed too, j's")
-    L.append('    torque is stored."""')
-    _emit(L, tuple(unpack), 4)
-    L.append("    half_box = 0.5 * box")
-    L.append(_flat_views("x", "v", "w", "hist", "fpair", "tpj", "force", "torque"))
-    L.append("    for i0 in range(lo, hi):")
-    L.append("        i = np.uint64(i0); i3 = i * U3")
-    L.append("        xi0 = x[i, 0]; xi1 = x[i, 1]; xi2 = x[i, 2]")
-    L.append("        vi0 = v[i, 0]; vi1 = v[i, 1]; vi2 = v[i, 2]")
+    # ---- bodies shared by the separate passes and the fused sweep ------------------------------
+    # One text per body, emitted twice: the separate passes (loops over all rows / particles) and
+    # the units the sweep calls (a row range / one particle) run identical arithmetic.
+    R: list[str] = []  # one row of the half list: i's pairs, with the owner's sums
+    R.append("i = np.uint64(i0); i3 = i * U3")
+    R.append("xi0 = x[i, 0]; xi1 = x[i, 1]; xi2 = x[i, 2]")
+    R.append("vi0 = v[i, 0]; vi1 = v[i, 1]; vi2 = v[i, 2]")
     if rotation:
-        L.append("        wi0 = w[i, 0]; wi1 = w[i, 1]; wi2 = w[i, 2]")
-        L.append("        tx = 0.0; ty = 0.0; tz = 0.0")
-    L.append("        ri = rad[i]")
-    L.append("        fx = 0.0; fy = 0.0; fz = 0.0; vs = 0.0")
-    L.append("        for k0 in range(nstart[i0], nstart[i0 + 1]):")
+        R.append("wi0 = w[i, 0]; wi1 = w[i, 1]; wi2 = w[i, 2]")
+        R.append("tx = 0.0; ty = 0.0; tz = 0.0")
+    R.append("ri = rad[i]")
+    R.append("fx = 0.0; fy = 0.0; fz = 0.0; vs = 0.0")
+    R.append("for k0 in range(nstart[i0], nstart[i0 + 1]):")
     body: list[str] = []
     B = body.append
     B("k = np.uint64(k0); k3 = k * U3")
@@ -255,116 +246,140 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
             B("tpj[k, 0] = -aj * cx; tpj[k, 1] = -aj * cy; tpj[k, 2] = -aj * cz")
         else:
             B("tpj[k, 0] = 0.0; tpj[k, 1] = 0.0; tpj[k, 2] = 0.0")
-    _emit(L, tuple(body), 12)
-    L.append("        force[i, 0] = fx; force[i, 1] = fy; force[i, 2] = fz")
-    L.append("        virp[i] = vs")
+    _emit(R, tuple(body), 4)
+    R.append("force[i, 0] = fx; force[i, 1] = fy; force[i, 2] = fz")
+    R.append("virp[i] = vs")
     if rotation:
-        L.append("        torque[i, 0] = tx; torque[i, 1] = ty; torque[i, 2] = tz")
-    L.append("")
-
-    # ---- one particle: reverse sums, body effects, second half kick -----------------------------
-    # flat arrays in, so the per-particle calls cost no array views
-    L.append(f"@nb.njit({unit_opts})")
-    L.append(
-        "def finish_one(i0, vf, wf, rad, inv_m, inv_i, rstart, rk, fpairf, tpjf, forcef, "
-        "torquef, prm, half_dt):"
-    )
-    L.append('    """Add the pairs where i is the second particle (ordered by the owner), the body')
-    L.append('    terms, and the second half kick."""')
-    _emit(L, tuple(unpack), 4)
-    L.append("    i = np.uint64(i0); i3 = i * U3")
-    L.append("    fx = force[i, 0]; fy = force[i, 1]; fz = force[i, 2]")
+        R.append("torque[i, 0] = tx; torque[i, 1] = ty; torque[i, 2] = tz")
+    F: list[str] = []  # one particle: reverse sums, body effects, second half kick
+    F.append("i = np.uint64(i0); i3 = i * U3")
+    F.append("fx = force[i, 0]; fy = force[i, 1]; fz = force[i, 2]")
     if rotation:
-        L.append("    tx = torque[i, 0]; ty = torque[i, 1]; tz = torque[i, 2]")
-    L.append("    for q in range(rstart[i0], rstart[i0 + 1]):")
-    L.append("        k = np.uint64(rk[np.uint64(q)]); k3 = k * U3")
-    L.append("        fx -= fpair[k, 0]; fy -= fpair[k, 1]; fz -= fpair[k, 2]")
+        F.append("tx = torque[i, 0]; ty = torque[i, 1]; tz = torque[i, 2]")
+    F.append("for q in range(rstart[i0], rstart[i0 + 1]):")
+    F.append("    k = np.uint64(rk[np.uint64(q)]); k3 = k * U3")
+    F.append("    fx -= fpair[k, 0]; fy -= fpair[k, 1]; fz -= fpair[k, 2]")
     if rotation:
-        L.append("        tx += tpj[k, 0]; ty += tpj[k, 1]; tz += tpj[k, 2]")
-    L.append("    vx = v[i, 0]; vy = v[i, 1]; vz = v[i, 2]")
-    _emit(L, tuple(by_hook.get("particle_force", [])), 4)
-    L.append("    force[i, 0] = fx; force[i, 1] = fy; force[i, 2] = fz")
-    L.append("    c = half_dt * inv_m[i]")
-    L.append("    v[i, 0] = vx + c * fx; v[i, 1] = vy + c * fy; v[i, 2] = vz + c * fz")
+        F.append("    tx += tpj[k, 0]; ty += tpj[k, 1]; tz += tpj[k, 2]")
+    F.append("vx = v[i, 0]; vy = v[i, 1]; vz = v[i, 2]")
+    _emit(F, tuple(by_hook.get("particle_force", [])), 0)
+    F.append("force[i, 0] = fx; force[i, 1] = fy; force[i, 2] = fz")
+    F.append("c = half_dt * inv_m[i]")
+    F.append("v[i, 0] = vx + c * fx; v[i, 1] = vy + c * fy; v[i, 2] = vz + c * fz")
     if rotation:
-        L.append("    wx = w[i, 0]; wy = w[i, 1]; wz = w[i, 2]")
-        L.append("    radius = rad[i]")
-        _emit(L, tuple(by_hook.get("particle_torque", [])), 4)
-        L.append("    torque[i, 0] = tx; torque[i, 1] = ty; torque[i, 2] = tz")
-        L.append("    c = half_dt * inv_i[i]")
-        L.append("    w[i, 0] = wx + c * tx; w[i, 1] = wy + c * ty; w[i, 2] = wz + c * tz")
-    L.append("")
-
-    # ---- one particle: first half kick, drift, affine remap, wrap, drift since list build -------
-    L.append(f"@nb.njit({unit_opts})")
-    L.append(
-        "def kick_drift_one(i0, xf, vf, wf, inv_m, inv_i, forcef, torquef, dt, scale, box_new, "
-        "sreff, disp2):"
-    )
-    L.append('    """v += dt/2 a; x += v dt; x *= scale (affine); wrap; squared scaled drift."""')
-    L.append("    i = np.uint64(i0); i3 = i * U3")
-    L.append("    half_dt = 0.5 * dt")
-    L.append("    inv_box = 1.0 / box_new")
-    L.append("    c = half_dt * inv_m[i]")
-    L.append("    d2 = 0.0")
+        F.append("wx = w[i, 0]; wy = w[i, 1]; wz = w[i, 2]")
+        F.append("radius = rad[i]")
+        _emit(F, tuple(by_hook.get("particle_torque", [])), 0)
+        F.append("torque[i, 0] = tx; torque[i, 1] = ty; torque[i, 2] = tz")
+        F.append("c = half_dt * inv_i[i]")
+        F.append("w[i, 0] = wx + c * tx; w[i, 1] = wy + c * ty; w[i, 2] = wz + c * tz")
+    K: list[str] = []  # one particle: first half kick, drift, remap, wrap, drift since list build
+    K.append("i = np.uint64(i0); i3 = i * U3")
+    K.append("c = half_dt * inv_m[i]")
+    K.append("d2 = 0.0")
     for a in range(3):
-        L.append(f"    va = v[i, {a}] + c * force[i, {a}]")
-        L.append(f"    v[i, {a}] = va")
-        L.append(f"    xa = (x[i, {a}] + va * dt) * scale")
-        L.append("    if xa >= box_new or xa < 0.0:")
-        L.append("        xa = xa - box_new if xa >= box_new else xa + box_new")
-        L.append("        if xa >= box_new or xa < 0.0:  # more than a box in one step")
-        L.append("            xa -= box_new * math.floor(xa * inv_box)")
-        L.append("            xa = 0.0 if xa >= box_new else xa")
-        L.append(f"    x[i, {a}] = xa")
-        L.append(f"    ds = xa * inv_box - sref[i, {a}]")
-        L.append("    ds = ds - 1.0 if ds >= 0.5 else (ds + 1.0 if ds < -0.5 else ds)")
-        L.append("    d2 += ds * ds")
-    L.append("    disp2[i] = d2")
+        K.append(f"va = v[i, {a}] + c * force[i, {a}]")
+        K.append(f"v[i, {a}] = va")
+        K.append(f"xa = (x[i, {a}] + va * dt) * scale")
+        K.append("if xa >= box_new or xa < 0.0:")
+        K.append("    xa = xa - box_new if xa >= box_new else xa + box_new")
+        K.append("    if xa >= box_new or xa < 0.0:  # more than a box in one step")
+        K.append("        xa -= box_new * math.floor(xa * inv_box)")
+        K.append("        xa = 0.0 if xa >= box_new else xa")
+        K.append(f"x[i, {a}] = xa")
+        K.append(f"ds = xa * inv_box - sref[i, {a}]")
+        K.append("ds = ds - 1.0 if ds >= 0.5 else (ds + 1.0 if ds < -0.5 else ds)")
+        K.append("d2 += ds * ds")
+    K.append("disp2[i] = d2")
     if rotation:
-        L.append("    c = half_dt * inv_i[i]")
-        L.append("    w[i, 0] += c * torque[i, 0]")
-        L.append("    w[i, 1] += c * torque[i, 1]")
-        L.append("    w[i, 2] += c * torque[i, 2]")
-    L.append("")
-    hot_end = len(L)
-    L[hot_start:hot_end] = [_flat_indexing(line) for line in L[hot_start:hot_end]]
+        K.append("c = half_dt * inv_i[i]")
+        K.append("w[i, 0] += c * torque[i, 0]")
+        K.append("w[i, 1] += c * torque[i, 1]")
+        K.append("w[i, 2] += c * torque[i, 2]")
+    R = [_flat_indexing(line) for line in R]
+    F = [_flat_indexing(line) for line in F]
+    K = [_flat_indexing(line) for line in K]
+    pair_views = _flat_views("x", "v", "w", "hist", "fpair", "tpj", "force", "torque")
 
-    # ---- whole-system passes built from the units above -----------------------------------------
-    flat = "xf = x.reshape(-1); vf = v.reshape(-1); wf = w.reshape(-1); sreff = sref.reshape(-1)"
-    flat_f = ("fpairf = fpair.reshape(-1); tpjf = tpj.reshape(-1); forcef = force.reshape(-1); "
-              "torquef = torque.reshape(-1)")
-    L.append(f"@nb.njit({opts})")
+    # ---- separate passes ----------------------------------------------------------------------
+    L.append(f"@nb.njit({opts}, fastmath={{'contract'}})")
     L.append(
         "def pair_forces(x, v, w, rad, box, erate, dt, blocks, nstart, nj, hist, slide, "
         "fpair, tpj, force, torque, virp, prm):"
     )
-    L.append('    """All pairs; rows are split into blocks of equal pair counts for the threads."""')
+    L.append('    """Every listed pair once: its force on i is stored (for j\'s sum) and summed')
+    L.append("    into i's force; i's torque and virial are summed too, j's torque is stored.")
+    L.append('    Rows are split into blocks of equal pair counts, so threads share the work."""')
+    _emit(L, tuple(unpack), 4)
+    L.append("    half_box = 0.5 * box")
+    L.append(pair_views)
     L.append(f"    for b in {prange}(blocks.shape[0] - 1):")
-    L.append("        pair_rows(blocks[b], blocks[b + 1], x, v, w, rad, box, erate, dt, nstart, nj, "
-             "hist, slide, fpair, tpj, force, torque, virp, prm)")
+    L.append("        for i0 in range(blocks[b], blocks[b + 1]):")
+    _emit(L, tuple(R), 12)
     L.append("")
     L.append(f"@nb.njit({opts})")
     L.append(
         "def finish_forces(v, w, rad, inv_m, inv_i, rstart, rk, fpair, tpj, force, torque, "
         "prm, dt):"
     )
-    L.append('    """finish_one for every particle (after pair_forces)."""')
-    L.append("    vf = v.reshape(-1); wf = w.reshape(-1); " + flat_f)
-    L.append(f"    for i in {prange}(v.shape[0]):")
-    L.append("        finish_one(i, vf, wf, rad, inv_m, inv_i, rstart, rk, fpairf, tpjf, forcef, "
-             "torquef, prm, 0.5 * dt)")
+    L.append('    """Add the pairs where i is the second particle (ordered by the owner), the body')
+    L.append('    terms, and the second half kick."""')
+    L.append("    n = v.shape[0]")
+    _emit(L, tuple(unpack), 4)
+    L.append("    half_dt = 0.5 * dt")
+    L.append(_flat_views("v", "w", "fpair", "tpj", "force", "torque"))
+    L.append(f"    for i0 in {prange}(n):")
+    _emit(L, tuple(F), 8)
     L.append("")
     L.append(f"@nb.njit({opts})")
     L.append(
         "def kick_drift(x, v, w, inv_m, inv_i, force, torque, dt, scale, box_new, sref, disp2):"
     )
-    L.append('    """kick_drift_one for every particle."""')
-    L.append("    " + flat + "; forcef = force.reshape(-1); torquef = torque.reshape(-1)")
-    L.append(f"    for i in {prange}(x.shape[0]):")
-    L.append("        kick_drift_one(i, xf, vf, wf, inv_m, inv_i, forcef, torquef, dt, scale, "
-             "box_new, sreff, disp2)")
+    L.append('    """v += dt/2 a; x += v dt; x *= scale (affine); wrap; squared scaled drift."""')
+    L.append("    n = x.shape[0]")
+    L.append("    half_dt = 0.5 * dt")
+    L.append("    inv_box = 1.0 / box_new")
+    L.append(_flat_views("x", "v", "w", "force", "torque", "sref"))
+    L.append(f"    for i0 in {prange}(n):")
+    _emit(L, tuple(K), 8)
     L.append("")
+
+    # ---- units of the fused sweep ---------------------------------------------------------------
+    L.append(f"@nb.njit({pair_opts})")
+    L.append(
+        "def pair_rows(lo, hi, x, v, w, rad, box, erate, dt, nstart, nj, hist, slide, "
+        "fpair, tpj, force, torque, virp, prm):"
+    )
+    L.append('    """pair_forces for the rows lo..hi-1."""')
+    _emit(L, tuple(unpack), 4)
+    L.append("    half_box = 0.5 * box")
+    L.append(pair_views)
+    L.append("    for i0 in range(lo, hi):")
+    _emit(L, tuple(R), 8)
+    L.append("")
+    # flat arrays in, so the per-particle calls cost no array views
+    L.append(f"@nb.njit({unit_opts})")
+    L.append(
+        "def finish_one(i0, vf, wf, rad, inv_m, inv_i, rstart, rk, fpairf, tpjf, forcef, "
+        "torquef, prm, half_dt):"
+    )
+    L.append('    """finish_forces for particle i0."""')
+    _emit(L, tuple(unpack), 4)
+    _emit(L, tuple(F), 4)
+    L.append("")
+    L.append(f"@nb.njit({unit_opts})")
+    L.append(
+        "def kick_drift_one(i0, xf, vf, wf, inv_m, inv_i, forcef, torquef, dt, scale, box_new, "
+        "sreff, disp2):"
+    )
+    L.append('    """kick_drift for particle i0."""')
+    L.append("    half_dt = 0.5 * dt")
+    L.append("    inv_box = 1.0 / box_new")
+    _emit(L, tuple(K), 4)
+    L.append("")
+    flat = "xf = x.reshape(-1); vf = v.reshape(-1); wf = w.reshape(-1); sreff = sref.reshape(-1)"
+    flat_f = ("fpairf = fpair.reshape(-1); tpjf = tpj.reshape(-1); forcef = force.reshape(-1); "
+              "torquef = torque.reshape(-1)")
     # One sweep over the rows computes the forces of a step and, particle by particle as soon as
     # nothing else reads it, finishes it and (drift=True) moves it on to the next step; the data
     # of a block are then still in cache. Rows read only partners of higher index, so particle j
@@ -406,14 +421,15 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
     L.append("@nb.njit(cache=True, error_model='numpy')")
     L.append(
         "def advance(nsteps, erate, p_target, clock, x, v, w, rad, mass, inv_m, inv_i, force, "
-        "torque, sref, disp2, chunks, sblocks, ready, late, nstart, nj, rstart, rk, hist, slide, "
-        "fpair, tpj, virp, prm, dt, d_max, skin):"
+        "torque, sref, disp2, fused, blocks, chunks, sblocks, ready, late, nstart, nj, rstart, rk, "
+        "hist, slide, fpair, tpj, virp, prm, dt, d_max, skin):"
     )
     L.append('    """Up to nsteps steps. clock = [t, strain, box, box0, box_ref, step].')
     L.append("    Returns (steps done, status): 0 done, 1 list expired (forces of the last step")
-    L.append("    not yet computed), 2 pressure reached p_target (> 0). Between steps of one call")
-    L.append("    the next step's kick and drift are fused into the force sweep; the last step")
-    L.append('    (and every step of a run to a pressure) ends at whole-step velocities."""')
+    L.append("    not yet computed), 2 pressure reached p_target (> 0). With `fused`, the next")
+    L.append("    step's kick and drift are done inside the force sweep, except after the last")
+    L.append("    step (and every step of a run to a pressure), which ends at whole-step")
+    L.append('    velocities; without, separate passes (the same bits)."""')
     L.append("    moved_on = False")
     L.append("    for s in range(nsteps):")
     L.append("        strain = clock[1] + erate * dt")
@@ -433,12 +449,18 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
     L.append("        moved = box_new * math.sqrt(worst)")
     L.append("        if (box_new / clock[4]) * (d_max + skin) - 2.0 * moved < d_max:")
     L.append("            return s + 1, 1")
-    L.append("        moved_on = s + 1 < nsteps and p_target <= 0.0")
-    L.append("        # the next step's box, computed exactly as at the top of the loop")
-    L.append("        box_next = clock[3] * math.exp(-(strain + erate * dt))")
-    L.append("        sweep(x, v, w, rad, box_new, erate, dt, chunks, sblocks, ready, late, nstart, nj, "
-             "rstart, rk, hist, slide, fpair, tpj, force, torque, virp, prm, inv_m, inv_i, sref, "
-             "disp2, moved_on, box_next / box_new, box_next)")
+    L.append("        if fused:")
+    L.append("            moved_on = s + 1 < nsteps and p_target <= 0.0")
+    L.append("            # the next step's box, computed exactly as at the top of the loop")
+    L.append("            box_next = clock[3] * math.exp(-(strain + erate * dt))")
+    L.append("            sweep(x, v, w, rad, box_new, erate, dt, chunks, sblocks, ready, late, nstart, "
+             "nj, rstart, rk, hist, slide, fpair, tpj, force, torque, virp, prm, inv_m, inv_i, "
+             "sref, disp2, moved_on, box_next / box_new, box_next)")
+    L.append("        else:")
+    L.append("            pair_forces(x, v, w, rad, box_new, erate, dt, blocks, nstart, nj, hist, slide, "
+             "fpair, tpj, force, torque, virp, prm)")
+    L.append("            finish_forces(v, w, rad, inv_m, inv_i, rstart, rk, fpair, tpj, force, torque, "
+             "prm, dt)")
     L.append("        if p_target > 0.0:")
     L.append("            pc, pk = pressure_parts(virp, mass, v, box_new)")
     L.append("            if pc + pk >= p_target:")
