@@ -25,7 +25,7 @@ import numpy as np
 from packings.config import ConfigError
 from packings.dem import neighbors as nbr
 from packings.dem.geometry import separation
-from packings.dem.kernels import compile_kernels, describe
+from packings.dem.kernels import RECORD, compile_kernels, describe
 from packings.dem.scene import Scene, sphere_mass
 
 SERIES_COLUMNS = (
@@ -323,6 +323,7 @@ class Simulation:
         self.skin = float(scene.raw["neighbor"]["skin"])
         self._check_box(state.box)
         self.force = np.zeros((n, 3)) if state.force is None else state.force.copy()
+        self.records = np.zeros(0)
         self.virp = np.zeros(n) if state.virial is None else state.virial.copy()
         self.disp2 = np.zeros(n)
         self.counts = np.zeros(n, dtype=np.int64)
@@ -385,6 +386,15 @@ class Simulation:
         self.chunks, self.sblocks, self.ready, self.late = sweep_plan(
             self.nstart, first, self._sweep_threads)
 
+    def _records(self) -> np.ndarray:
+        """The fused sweep's per-particle records, 128-byte aligned (empty when not fused)."""
+        want = self.state.n * RECORD if self.fused else 0
+        if self.records.shape[0] != want:
+            buf = np.zeros(want + RECORD)
+            skip = (-buf.ctypes.data // 8) % RECORD
+            self.records = buf[skip:skip + want]
+        return self.records
+
     def _list_valid(self) -> bool:
         st = self.state
         moved = st.box * math.sqrt(float(self.disp2.max())) if st.n else 0.0
@@ -416,7 +426,7 @@ class Simulation:
             n_done, status = k.advance(
                 nsteps - done, erate, p_target, self.clock, self.state.x, self.state.v, self.w,
                 self.rad, self.mass, self.inv_m, self.inv_i, self.force, self.torque, self.sref,
-                self.disp2, self.fused, self.blocks, self.chunks, self.sblocks, self.ready,
+                self.disp2, self.fused, self._records(), self.blocks, self.chunks, self.sblocks, self.ready,
                 self.late, self.nstart,
                 self.nj, self.rstart, self.rk, self.hist,
                 self.slide, self.fpair, self.tpj, self.virp, self.prm, self.dt,

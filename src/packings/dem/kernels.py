@@ -33,7 +33,7 @@ from types import ModuleType
 
 from packings.dem import effects as fx
 
-KERNEL_API_VERSION = "6"
+KERNEL_API_VERSION = "7"
 
 
 def cache_dir() -> Path:
@@ -96,6 +96,30 @@ def _flat_indexing(line: str) -> str:
     return _INDEX_2D.sub(lambda m: f"{m.group(1)}f[{m.group(2)}3 + U{m.group(3)}]", line)
 
 
+# The fused sweep keeps what a pair row gathers from its partner j in one record per particle,
+# P[16 i : 16 i + 16] = x, radius, v, omega, force, torque: a far partner (index distances
+# grow with N along any space-filling curve) then costs one 128-byte line pair instead of a
+# line in each of six arrays. Records are 128-byte aligned; `pack`/`unpack` copy in and out.
+RECORD = 16
+# list entries between the prefetch of a partner record and its use (measured at N = 262144:
+# 0 -> 201 ns per particle-step, 8 -> 171, 16-48 -> 168-175, 64 -> 174)
+PREFETCH_AHEAD = 32
+RECORD_FIELDS = {"x": 0, "rad": 3, "v": 4, "w": 7, "force": 10, "torque": 13}
+_RECORD_VEC = re.compile(r"\b(x|v|w|force|torque)\[([ij]), ([0-2])\]")
+_RECORD_RAD = re.compile(r"\brad\[([ij])\]")
+_RECORD_BASE = re.compile(r"\b([ij]) = np\.uint64\(([^;]*)\); \1(3) = \1 \* U3")
+
+
+def _record_indexing(line: str) -> str:
+    """a[i, c] of the per-particle arrays -> their slot in the record array P."""
+    line = _RECORD_BASE.sub(
+        lambda m: f"{m.group(1)} = np.uint64({m.group(2)}); {m.group(1)}3 = {m.group(1)} * U3; "
+        f"{m.group(1)}R = {m.group(1)} * U{RECORD}", line)
+    line = _RECORD_VEC.sub(
+        lambda m: f"P[{m.group(2)}R + U{RECORD_FIELDS[m.group(1)] + int(m.group(3))}]", line)
+    return _RECORD_RAD.sub(lambda m: f"P[{m.group(1)}R + U{RECORD_FIELDS['rad']}]", line)
+
+
 def _effects_digest() -> str:
     text = Path(fx.__file__).read_bytes()
     return hashlib.sha256(text).hexdigest()[:16]
@@ -134,13 +158,15 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
     L.append("import math")
     L.append("import numba as nb")
     L.append("import numpy as np")
+    L.append("from packings.dem.prefetch import prefetch")
     if funcs:
         L.append("from packings.dem.effects import " + ", ".join(funcs))
     L.append("")
     L.append(f"ROTATION = {rotation}")
     L.append(f"HISTORY = {history}")
     L.append("# unsigned indices: no negative-index wrap-around code in the hot loops")
-    L.append("U0 = np.uint64(0); U1 = np.uint64(1); U2 = np.uint64(2); U3 = np.uint64(3)")
+    L.append("; ".join(f"U{c} = np.uint64({c})" for c in range(RECORD + 1)))
+    L.append(f"PREFETCH_AHEAD = {PREFETCH_AHEAD}")
     L.append("")
     # The pair kernel may fuse multiply-adds (FMA contraction only: no reassociation, no
     # finite-math assumptions; about 10 % faster). Its loops are not vectorised, so every pair
@@ -155,124 +181,177 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
     # ---- bodies shared by the separate passes and the fused sweep ------------------------------
     # One text per body, emitted twice: the separate passes (loops over all rows / particles) and
     # the units the sweep calls (a row range / one particle) run identical arithmetic.
-    R: list[str] = []  # one row of the half list: i's pairs, with the owner's sums
-    R.append("i = np.uint64(i0); i3 = i * U3")
-    R.append("xi0 = x[i, 0]; xi1 = x[i, 1]; xi2 = x[i, 2]")
-    R.append("vi0 = v[i, 0]; vi1 = v[i, 1]; vi2 = v[i, 2]")
-    if rotation:
-        R.append("wi0 = w[i, 0]; wi1 = w[i, 1]; wi2 = w[i, 2]")
-        R.append("tx = 0.0; ty = 0.0; tz = 0.0")
-    R.append("ri = rad[i]")
-    R.append("fx = 0.0; fy = 0.0; fz = 0.0; vs = 0.0")
-    R.append("for k0 in range(nstart[i0], nstart[i0 + 1]):")
-    body: list[str] = []
-    B = body.append
-    B("k = np.uint64(k0); k3 = k * U3")
-    B("j = np.uint64(nj[k]); j3 = j * U3")
-    B("dx = xi0 - x[j, 0]")
-    B("dy = xi1 - x[j, 1]")
-    B("dz = xi2 - x[j, 2]")
-    # minimal image by selects (|dx| < box as positions are wrapped every step): no floor call
-    for c in "xyz":
-        B(f"d{c} = d{c} - box if d{c} >= half_box else (d{c} + box if d{c} < -half_box else d{c})")
-    B("r2 = dx * dx + dy * dy + dz * dz")
-    B("rs = ri + rad[j]")
-    B("if r2 >= rs * rs:")
-    B("    fpair[k, 0] = 0.0; fpair[k, 1] = 0.0; fpair[k, 2] = 0.0")
-    if history:
-        B("    hist[k, 0] = 0.0; hist[k, 1] = 0.0; hist[k, 2] = 0.0")
-        B("    slide[k] = False")
-    if rotation:
-        B("    tpj[k, 0] = 0.0; tpj[k, 1] = 0.0; tpj[k, 2] = 0.0")
-    B("    continue")
-    B("# from here on no data-dependent branches (selects instead): whether a contact slides")
-    B("# or needs its spring turned is unpredictable from one pair to the next")
-    B("r = math.sqrt(r2)")
-    B("inv_r = 1.0 / (r if r > 0.0 else 1.0)")
-    B("# coincident centres: any direction is a normal; x, by rule")
-    B("nx = dx * inv_r if r > 0.0 else 1.0")
-    B("ny = dy * inv_r; nz = dz * inv_r")
-    B("delta = rs - r")
-    B("# relative velocity: non-affine part plus the affine -erate * (x_i - x_j)")
-    B("vrx = vi0 - v[j, 0] - erate * dx")
-    B("vry = vi1 - v[j, 1] - erate * dy")
-    B("vrz = vi2 - v[j, 2] - erate * dz")
-    if rotation:
-        B("ai = ri - 0.5 * delta")
-        B("aj = rad[j] - 0.5 * delta")
-        B("ox = ai * wi0 + aj * w[j, 0]")
-        B("oy = ai * wi1 + aj * w[j, 1]")
-        B("oz = ai * wi2 + aj * w[j, 2]")
-        B("vrx -= oy * nz - oz * ny")
-        B("vry -= oz * nx - ox * nz")
-        B("vrz -= ox * ny - oy * nx")
-    B("vn = vrx * nx + vry * ny + vrz * nz")
-    B("delta_dot = -vn")
-    B("fn = 0.0")
-    body.extend(by_hook.get("pair_normal", []))
-    if tangential:
-        B("vtx = vrx - vn * nx; vty = vry - vn * ny; vtz = vrz - vn * nz")
-        B("sx = hist[k, 0]; sy = hist[k, 1]; sz = hist[k, 2]")
-        B("# keep the stored spring in the current tangent plane with its length kept;")
-        B("# a zero spring (new contact) stays zero")
-        B("sn = sx * nx + sy * ny + sz * nz")
-        B("s2 = sx * sx + sy * sy + sz * sz")
-        B("px = sx - sn * nx; py = sy - sn * ny; pz = sz - sn * nz")
-        B("p2 = px * px + py * py + pz * pz")
-        B("sc = math.sqrt(s2 / (p2 if p2 > 0.0 else 1.0))")
-        B("sc = sc if p2 > 0.0 else 0.0")
-        B("# advance the spring to this step (like x_{n+1} = x_n + v_{n+1/2} dt),")
-        B("# so the elastic tangential force is second order as the normal one")
-        B("nsx = px * sc + vtx * dt; nsy = py * sc + vty * dt; nsz = pz * sc + vtz * dt")
-        B("ftx = 0.0; fty = 0.0; ftz = 0.0")
-        B("fdx = 0.0; fdy = 0.0; fdz = 0.0")
-        body.extend(by_hook.get("pair_tangential", []))
-        B("sliding = False")
-        body.extend(by_hook.get("pair_limit", []))
-        B("hist[k, 0] = nsx; hist[k, 1] = nsy; hist[k, 2] = nsz")
-        B("slide[k] = sliding")
-        B("gx = fn * nx + ftx; gy = fn * ny + fty; gz = fn * nz + ftz")
-    else:
-        B("gx = fn * nx; gy = fn * ny; gz = fn * nz")
-    B("fpair[k, 0] = gx; fpair[k, 1] = gy; fpair[k, 2] = gz")
-    B("fx += gx; fy += gy; fz += gz")
-    B("vs += fn * r")
-    if rotation:
+    def bodies(scatter: bool) -> tuple[list[str], list[str]]:
+        """Row (R) and finish (F) text; with `scatter`, the reverse sums of `scat` targets
+        are scattered into their force slots by the rows (the fused sweep)."""
+        R: list[str] = []  # one row of the half list: i's pairs, with the owner's sums
+        R.append("i = np.uint64(i0); i3 = i * U3")
+        R.append("xi0 = x[i, 0]; xi1 = x[i, 1]; xi2 = x[i, 2]")
+        R.append("vi0 = v[i, 0]; vi1 = v[i, 1]; vi2 = v[i, 2]")
+        if rotation:
+            R.append("wi0 = w[i, 0]; wi1 = w[i, 1]; wi2 = w[i, 2]")
+            R.append("tx = 0.0; ty = 0.0; tz = 0.0")
+        R.append("ri = rad[i]")
+        R.append("fx = 0.0; fy = 0.0; fz = 0.0; vs = 0.0")
+        R.append("for k0 in range(nstart[i0], nstart[i0 + 1]):")
+        body: list[str] = []
+        B = body.append
+        B("k = np.uint64(k0); k3 = k * U3")
+        B("j = np.uint64(nj[k]); j3 = j * U3")
+        B("dx = xi0 - x[j, 0]")
+        B("dy = xi1 - x[j, 1]")
+        B("dz = xi2 - x[j, 2]")
+        # minimal image by selects (|dx| < box as positions are wrapped every step): no floor call
+        for c in "xyz":
+            B(f"d{c} = d{c} - box if d{c} >= half_box else (d{c} + box if d{c} < -half_box else d{c})")
+        B("r2 = dx * dx + dy * dy + dz * dz")
+        B("rs = ri + rad[j]")
+        # j's reverse sum is either scattered into force[j] here (scat[j]: j and all its reverse
+        # partners belong to this thread, and force[j] was cleared) or gathered from the stored
+        # pair force when j is finished
+        # (the separate passes store every pair and gather: scatter=False emits no test)
+        keep = ""
+        if scatter:
+            B("scatter = scat[j]")
+            B("keep = store or not scatter")
+            keep = "    "
+        B("if r2 >= rs * rs:")
+        if scatter:
+            B("    if keep:")
+        B(keep + "    fpair[k, 0] = 0.0; fpair[k, 1] = 0.0; fpair[k, 2] = 0.0")
+        if rotation:
+            B(keep + "    tpj[k, 0] = 0.0; tpj[k, 1] = 0.0; tpj[k, 2] = 0.0")
+        if history:
+            B("    hist[k, 0] = 0.0; hist[k, 1] = 0.0; hist[k, 2] = 0.0")
+            B("    slide[k] = False")
+        B("    continue")
+        B("# from here on no data-dependent branches (selects instead): whether a contact slides")
+        B("# or needs its spring turned is unpredictable from one pair to the next")
+        B("r = math.sqrt(r2)")
+        B("inv_r = 1.0 / (r if r > 0.0 else 1.0)")
+        B("# coincident centres: any direction is a normal; x, by rule")
+        B("nx = dx * inv_r if r > 0.0 else 1.0")
+        B("ny = dy * inv_r; nz = dz * inv_r")
+        B("delta = rs - r")
+        B("# relative velocity: non-affine part plus the affine -erate * (x_i - x_j)")
+        B("vrx = vi0 - v[j, 0] - erate * dx")
+        B("vry = vi1 - v[j, 1] - erate * dy")
+        B("vrz = vi2 - v[j, 2] - erate * dz")
+        if rotation:
+            B("ai = ri - 0.5 * delta")
+            B("aj = rad[j] - 0.5 * delta")
+            B("ox = ai * wi0 + aj * w[j, 0]")
+            B("oy = ai * wi1 + aj * w[j, 1]")
+            B("oz = ai * wi2 + aj * w[j, 2]")
+            B("vrx -= oy * nz - oz * ny")
+            B("vry -= oz * nx - ox * nz")
+            B("vrz -= ox * ny - oy * nx")
+        B("vn = vrx * nx + vry * ny + vrz * nz")
+        B("delta_dot = -vn")
+        B("fn = 0.0")
+        body.extend(by_hook.get("pair_normal", []))
         if tangential:
+            B("vtx = vrx - vn * nx; vty = vry - vn * ny; vtz = vrz - vn * nz")
+            B("sx = hist[k, 0]; sy = hist[k, 1]; sz = hist[k, 2]")
+            B("# keep the stored spring in the current tangent plane with its length kept;")
+            B("# a zero spring (new contact) stays zero")
+            B("sn = sx * nx + sy * ny + sz * nz")
+            B("s2 = sx * sx + sy * sy + sz * sz")
+            B("px = sx - sn * nx; py = sy - sn * ny; pz = sz - sn * nz")
+            B("p2 = px * px + py * py + pz * pz")
+            B("sc = math.sqrt(s2 / (p2 if p2 > 0.0 else 1.0))")
+            B("sc = sc if p2 > 0.0 else 0.0")
+            B("# advance the spring to this step (like x_{n+1} = x_n + v_{n+1/2} dt),")
+            B("# so the elastic tangential force is second order as the normal one")
+            B("nsx = px * sc + vtx * dt; nsy = py * sc + vty * dt; nsz = pz * sc + vtz * dt")
+            B("ftx = 0.0; fty = 0.0; ftz = 0.0")
+            B("fdx = 0.0; fdy = 0.0; fdz = 0.0")
+            body.extend(by_hook.get("pair_tangential", []))
+            B("sliding = False")
+            body.extend(by_hook.get("pair_limit", []))
+            B("hist[k, 0] = nsx; hist[k, 1] = nsy; hist[k, 2] = nsz")
+            B("slide[k] = sliding")
+            B("gx = fn * nx + ftx; gy = fn * ny + fty; gz = fn * nz + ftz")
+        else:
+            B("gx = fn * nx; gy = fn * ny; gz = fn * nz")
+        B("fx += gx; fy += gy; fz += gz")
+        B("vs += fn * r")
+        if rotation and tangential:
             B("cx = ny * ftz - nz * fty")
             B("cy = nz * ftx - nx * ftz")
             B("cz = nx * fty - ny * ftx")
             B("tx -= ai * cx; ty -= ai * cy; tz -= ai * cz")
-            B("tpj[k, 0] = -aj * cx; tpj[k, 1] = -aj * cy; tpj[k, 2] = -aj * cz")
+            B("ujx = -aj * cx; ujy = -aj * cy; ujz = -aj * cz")
+        if scatter:
+            B("if scatter:")
+            B("    force[j, 0] -= gx; force[j, 1] -= gy; force[j, 2] -= gz")
+            if rotation and tangential:
+                B("    torque[j, 0] += ujx; torque[j, 1] += ujy; torque[j, 2] += ujz")
+            B("if keep:")
+        B(keep + "fpair[k, 0] = gx; fpair[k, 1] = gy; fpair[k, 2] = gz")
+        if rotation:
+            if tangential:
+                B(keep + "tpj[k, 0] = ujx; tpj[k, 1] = ujy; tpj[k, 2] = ujz")
+            else:
+                B(keep + "tpj[k, 0] = 0.0; tpj[k, 1] = 0.0; tpj[k, 2] = 0.0")
+        _emit(R, tuple(body), 4)
+        # scattered: the reverse sum so far (complete: all reverse partners come earlier), plus
+        # the own row; gathered later: the own row alone
+        own = ""
+        if scatter:
+            R.append("if scat[i]:")
+            R.append("    force[i, 0] += fx; force[i, 1] += fy; force[i, 2] += fz")
+            if rotation:
+                R.append("    torque[i, 0] += tx; torque[i, 1] += ty; torque[i, 2] += tz")
+            R.append("else:")
+            own = "    "
+        R.append(own + "force[i, 0] = fx; force[i, 1] = fy; force[i, 2] = fz")
+        if rotation:
+            R.append(own + "torque[i, 0] = tx; torque[i, 1] = ty; torque[i, 2] = tz")
+        if scatter:
+            R.append("if store:  # the virial is read only after a stored step")
+        R.append(own + "virp[i] = vs")
+        F: list[str] = []  # one particle: reverse sums, body effects, second half kick
+        F.append("i = np.uint64(i0); i3 = i * U3")
+        # the reverse sum, in owner order whether scattered or gathered (the same operations), then
+        # the particle's own row sum
+        gather: list[str] = ["fx = 0.0; fy = 0.0; fz = 0.0"]
+        if rotation:
+            gather.append("tx = 0.0; ty = 0.0; tz = 0.0")
+        gather.append("for q in range(rstart[i0], rstart[i0 + 1]):")
+        gather.append("    k = np.uint64(rk[np.uint64(q)]); k3 = k * U3")
+        gather.append("    fx -= fpair[k, 0]; fy -= fpair[k, 1]; fz -= fpair[k, 2]")
+        if rotation:
+            gather.append("    tx += tpj[k, 0]; ty += tpj[k, 1]; tz += tpj[k, 2]")
+        gather.append("fx += force[i, 0]; fy += force[i, 1]; fz += force[i, 2]")
+        if rotation:
+            gather.append("tx += torque[i, 0]; ty += torque[i, 1]; tz += torque[i, 2]")
+        if scatter:
+            F.append("if scat[i]:")
+            F.append("    fx = force[i, 0]; fy = force[i, 1]; fz = force[i, 2]")
+            if rotation:
+                F.append("    tx = torque[i, 0]; ty = torque[i, 1]; tz = torque[i, 2]")
+            F.append("else:")
+            _emit(F, tuple(gather), 4)
         else:
-            B("tpj[k, 0] = 0.0; tpj[k, 1] = 0.0; tpj[k, 2] = 0.0")
-    _emit(R, tuple(body), 4)
-    R.append("force[i, 0] = fx; force[i, 1] = fy; force[i, 2] = fz")
-    R.append("virp[i] = vs")
-    if rotation:
-        R.append("torque[i, 0] = tx; torque[i, 1] = ty; torque[i, 2] = tz")
-    F: list[str] = []  # one particle: reverse sums, body effects, second half kick
-    F.append("i = np.uint64(i0); i3 = i * U3")
-    F.append("fx = force[i, 0]; fy = force[i, 1]; fz = force[i, 2]")
-    if rotation:
-        F.append("tx = torque[i, 0]; ty = torque[i, 1]; tz = torque[i, 2]")
-    F.append("for q in range(rstart[i0], rstart[i0 + 1]):")
-    F.append("    k = np.uint64(rk[np.uint64(q)]); k3 = k * U3")
-    F.append("    fx -= fpair[k, 0]; fy -= fpair[k, 1]; fz -= fpair[k, 2]")
-    if rotation:
-        F.append("    tx += tpj[k, 0]; ty += tpj[k, 1]; tz += tpj[k, 2]")
-    F.append("vx = v[i, 0]; vy = v[i, 1]; vz = v[i, 2]")
-    _emit(F, tuple(by_hook.get("particle_force", [])), 0)
-    F.append("force[i, 0] = fx; force[i, 1] = fy; force[i, 2] = fz")
-    F.append("c = half_dt * inv_m[i]")
-    F.append("v[i, 0] = vx + c * fx; v[i, 1] = vy + c * fy; v[i, 2] = vz + c * fz")
-    if rotation:
-        F.append("wx = w[i, 0]; wy = w[i, 1]; wz = w[i, 2]")
-        F.append("radius = rad[i]")
-        _emit(F, tuple(by_hook.get("particle_torque", [])), 0)
-        F.append("torque[i, 0] = tx; torque[i, 1] = ty; torque[i, 2] = tz")
-        F.append("c = half_dt * inv_i[i]")
-        F.append("w[i, 0] = wx + c * tx; w[i, 1] = wy + c * ty; w[i, 2] = wz + c * tz")
+            F.extend(gather)
+        F.append("vx = v[i, 0]; vy = v[i, 1]; vz = v[i, 2]")
+        _emit(F, tuple(by_hook.get("particle_force", [])), 0)
+        F.append("force[i, 0] = fx; force[i, 1] = fy; force[i, 2] = fz")
+        F.append("c = half_dt * inv_m[i]")
+        F.append("v[i, 0] = vx + c * fx; v[i, 1] = vy + c * fy; v[i, 2] = vz + c * fz")
+        if rotation:
+            F.append("wx = w[i, 0]; wy = w[i, 1]; wz = w[i, 2]")
+            F.append("radius = rad[i]")
+            _emit(F, tuple(by_hook.get("particle_torque", [])), 0)
+            F.append("torque[i, 0] = tx; torque[i, 1] = ty; torque[i, 2] = tz")
+            F.append("c = half_dt * inv_i[i]")
+            F.append("w[i, 0] = wx + c * tx; w[i, 1] = wy + c * ty; w[i, 2] = wz + c * tz")
+        return R, F
+
+    R, F = bodies(False)
+    RS, FS = bodies(True)
+
     K: list[str] = []  # one particle: first half kick, drift, remap, wrap, drift since list build
     K.append("i = np.uint64(i0); i3 = i * U3")
     K.append("c = half_dt * inv_m[i]")
@@ -296,6 +375,16 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
         K.append("w[i, 0] += c * torque[i, 0]")
         K.append("w[i, 1] += c * torque[i, 1]")
         K.append("w[i, 2] += c * torque[i, 2]")
+    RP = [_flat_indexing(_record_indexing(line)) for line in RS]
+    # ask for the record of the partner PREFETCH_AHEAD entries on (rows are consecutive in k)
+    head = RP.index("for k0 in range(nstart[i0], nstart[i0 + 1]):") + 1
+    RP[head:head] = [
+        "    kp = k0 + PREFETCH_AHEAD",
+        f"    jp = np.uint64(nj[kp if kp < k_last else k_last]) * U{RECORD}",
+        "    prefetch(P, jp); prefetch(P, jp + U8)",
+    ]
+    FP = [_flat_indexing(_record_indexing(line)) for line in FS]
+    KP = [_flat_indexing(_record_indexing(line)) for line in K]
     R = [_flat_indexing(line) for line in R]
     F = [_flat_indexing(line) for line in F]
     K = [_flat_indexing(line) for line in K]
@@ -344,100 +433,138 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
     _emit(L, tuple(K), 8)
     L.append("")
 
-    # ---- units of the fused sweep ---------------------------------------------------------------
+    # ---- units of the fused sweep (on the record array P) --------------------------------------
     L.append(f"@nb.njit({pair_opts})")
     L.append(
-        "def pair_rows(lo, hi, x, v, w, rad, box, erate, dt, nstart, nj, hist, slide, "
-        "fpair, tpj, force, torque, virp, prm):"
+        "def pair_rows(lo, hi, P, box, erate, dt, nstart, nj, hist, slide, fpair, tpj, virp, prm, "
+        "scat, store):"
     )
     L.append('    """pair_forces for the rows lo..hi-1."""')
     _emit(L, tuple(unpack), 4)
     L.append("    half_box = 0.5 * box")
-    L.append(pair_views)
+    L.append(_flat_views("hist", "fpair", "tpj"))
+    L.append("    k_last = nj.shape[0] - 1")
     L.append("    for i0 in range(lo, hi):")
-    _emit(L, tuple(R), 8)
+    _emit(L, tuple(RP), 8)
     L.append("")
-    # flat arrays in, so the per-particle calls cost no array views
     L.append(f"@nb.njit({unit_opts})")
     L.append(
-        "def finish_one(i0, vf, wf, rad, inv_m, inv_i, rstart, rk, fpairf, tpjf, forcef, "
-        "torquef, prm, half_dt):"
+        "def finish_one(i0, P, inv_m, inv_i, rstart, rk, fpairf, tpjf, prm, half_dt, scat):"
     )
     L.append('    """finish_forces for particle i0."""')
     _emit(L, tuple(unpack), 4)
-    _emit(L, tuple(F), 4)
+    _emit(L, tuple(FP), 4)
     L.append("")
     L.append(f"@nb.njit({unit_opts})")
-    L.append(
-        "def kick_drift_one(i0, xf, vf, wf, inv_m, inv_i, forcef, torquef, dt, scale, box_new, "
-        "sreff, disp2):"
-    )
+    L.append("def kick_drift_one(i0, P, inv_m, inv_i, dt, scale, box_new, sreff, disp2):")
     L.append('    """kick_drift for particle i0."""')
     L.append("    half_dt = 0.5 * dt")
     L.append("    inv_box = 1.0 / box_new")
-    _emit(L, tuple(K), 4)
+    _emit(L, tuple(KP), 4)
     L.append("")
-    flat = "xf = x.reshape(-1); vf = v.reshape(-1); wf = w.reshape(-1); sreff = sref.reshape(-1)"
-    flat_f = ("fpairf = fpair.reshape(-1); tpjf = tpj.reshape(-1); forcef = force.reshape(-1); "
-              "torquef = torque.reshape(-1)")
+    L.append(f"@nb.njit({unit_opts})")
+    L.append("def clear_one(i0, P):")
+    L.append('    """Zero force (and torque) of a scatter target once it has moved on."""')
+    C = ["i = np.uint64(i0); i3 = i * U3", "force[i, 0] = 0.0; force[i, 1] = 0.0; force[i, 2] = 0.0"]
+    if rotation:
+        C.append("torque[i, 0] = 0.0; torque[i, 1] = 0.0; torque[i, 2] = 0.0")
+    _emit(L, tuple(_record_indexing(c) for c in C), 4)
+    L.append("")
+    L.append(f"@nb.njit({opts})")
+    L.append("def kick_drift_all(P, inv_m, inv_i, dt, scale, box_new, sref, disp2, ready):")
+    L.append('    """kick_drift on the records; then the forces the next sweep scatters into are')
+    L.append('    cleared."""')
+    L.append("    sreff = sref.reshape(-1)")
+    L.append(f"    for i in {prange}(disp2.shape[0]):")
+    L.append("        kick_drift_one(i, P, inv_m, inv_i, dt, scale, box_new, sreff, disp2)")
+    L.append("        if ready[i]:")
+    L.append("            clear_one(i, P)")
+    L.append("")
+    # record <-> arrays, once per compiled call
+    fields = [("x", 3), ("v", 3)] + ([("w", 3), ("torque", 3)] if rotation else []) + [("force", 3)]
+    L.append(f"@nb.njit({opts})")
+    L.append("def pack(P, x, v, w, rad, force, torque):")
+    L.append(f"    for i0 in {prange}(x.shape[0]):")
+    L.append("        i = np.uint64(i0); iR = i * U%d" % RECORD)
+    for name, _ in fields:
+        for c in range(3):
+            L.append(f"        P[iR + U{RECORD_FIELDS[name] + c}] = {name}[i0, {c}]")
+    L.append(f"        P[iR + U{RECORD_FIELDS['rad']}] = rad[i0]")
+    L.append("")
+    L.append(f"@nb.njit({opts})")
+    L.append("def unpack(P, x, v, w, force, torque):")
+    L.append(f"    for i0 in {prange}(x.shape[0]):")
+    L.append("        i = np.uint64(i0); iR = i * U%d" % RECORD)
+    for name, _ in fields:
+        for c in range(3):
+            L.append(f"        {name}[i0, {c}] = P[iR + U{RECORD_FIELDS[name] + c}]")
+    L.append("")
     # One sweep over the rows computes the forces of a step and, particle by particle as soon as
     # nothing else reads it, finishes it and (drift=True) moves it on to the next step; the data
     # of a block are then still in cache. Rows read only partners of higher index, so particle j
     # is done with once the rows of all its reverse partners (all < j) are; a particle whose
     # first reverse partner lies in an earlier chunk (another thread) waits for the `late` pass.
+    # Reverse sums of the others are scattered into their force slots by the rows (`ready`).
     # The arithmetic per particle is that of pair_forces + finish_forces (+ kick_drift): the
     # same bits for any chunking or thread count.
     L.append(f"@nb.njit({opts})")
     L.append(
-        "def sweep(x, v, w, rad, box, erate, dt, chunks, sblocks, ready, late, nstart, nj, rstart, "
-        "rk, hist, slide, fpair, tpj, force, torque, virp, prm, inv_m, inv_i, sref, disp2, drift, "
-        "scale_next, box_next):"
+        "def sweep(P, box, erate, dt, chunks, sblocks, ready, late, nstart, nj, rstart, rk, hist, "
+        "slide, fpair, tpj, virp, prm, inv_m, inv_i, sref, disp2, drift, scale_next, box_next, "
+        "store):"
     )
-    L.append("    " + flat)
-    L.append("    " + flat_f)
+    L.append("    sreff = sref.reshape(-1); fpairf = fpair.reshape(-1); tpjf = tpj.reshape(-1)")
     L.append("    half_dt = 0.5 * dt")
     L.append(f"    for c in {prange}(chunks.shape[0] - 1):")
     L.append("        for b in range(chunks[c], chunks[c + 1]):")
     L.append("            lo = sblocks[b]; hi = sblocks[b + 1]")
-    L.append("            pair_rows(lo, hi, x, v, w, rad, box, erate, dt, nstart, nj, hist, slide, "
-             "fpair, tpj, force, torque, virp, prm)")
+    L.append("            pair_rows(lo, hi, P, box, erate, dt, nstart, nj, hist, slide, fpair, tpj, "
+             "virp, prm, ready, store)")
     L.append("            for i in range(lo, hi):")
     L.append("                if ready[i]:")
-    L.append("                    finish_one(i, vf, wf, rad, inv_m, inv_i, rstart, rk, fpairf, tpjf, "
-             "forcef, torquef, prm, half_dt)")
+    L.append("                    finish_one(i, P, inv_m, inv_i, rstart, rk, fpairf, tpjf, prm, "
+             "half_dt, ready)")
     L.append("                    if drift:")
-    L.append("                        kick_drift_one(i, xf, vf, wf, inv_m, inv_i, forcef, torquef, "
-             "dt, scale_next, box_next, sreff, disp2)")
+    L.append("                        kick_drift_one(i, P, inv_m, inv_i, dt, scale_next, box_next, "
+             "sreff, disp2)")
+    L.append("                        clear_one(i, P)  # for the next step's scatter")
     L.append(f"    for q in {prange}(late.shape[0]):")
     L.append("        i = late[q]")
-    L.append("        finish_one(i, vf, wf, rad, inv_m, inv_i, rstart, rk, fpairf, tpjf, forcef, "
-             "torquef, prm, half_dt)")
+    L.append("        finish_one(i, P, inv_m, inv_i, rstart, rk, fpairf, tpjf, prm, half_dt, ready)")
     L.append("        if drift:")
-    L.append("            kick_drift_one(i, xf, vf, wf, inv_m, inv_i, forcef, torquef, dt, "
-             "scale_next, box_next, sreff, disp2)")
+    L.append("            kick_drift_one(i, P, inv_m, inv_i, dt, scale_next, box_next, sreff, "
+             "disp2)")
     L.append("")
 
     # ---- many steps in compiled code: returns at a list expiry or a pressure crossing -----------
     L.append("@nb.njit(cache=True, error_model='numpy')")
     L.append(
         "def advance(nsteps, erate, p_target, clock, x, v, w, rad, mass, inv_m, inv_i, force, "
-        "torque, sref, disp2, fused, blocks, chunks, sblocks, ready, late, nstart, nj, rstart, rk, "
-        "hist, slide, fpair, tpj, virp, prm, dt, d_max, skin):"
+        "torque, sref, disp2, fused, P, blocks, chunks, sblocks, ready, late, nstart, nj, rstart, "
+        "rk, hist, slide, fpair, tpj, virp, prm, dt, d_max, skin):"
     )
     L.append('    """Up to nsteps steps. clock = [t, strain, box, box0, box_ref, step].')
     L.append("    Returns (steps done, status): 0 done, 1 list expired (forces of the last step")
-    L.append("    not yet computed), 2 pressure reached p_target (> 0). With `fused`, the next")
-    L.append("    step's kick and drift are done inside the force sweep, except after the last")
-    L.append("    step (and every step of a run to a pressure), which ends at whole-step")
-    L.append('    velocities; without, separate passes (the same bits)."""')
+    L.append("    not yet computed), 2 pressure reached p_target (> 0). With `fused`, the steps")
+    L.append("    run on the records P (packed here, unpacked at the end) and the next step's")
+    L.append("    kick and drift are done inside the force sweep, except after the last step")
+    L.append("    (and every step of a run to a pressure), which ends at whole-step velocities;")
+    L.append('    without, separate passes on the arrays (the same bits)."""')
+    L.append("    if fused:")
+    L.append("        pack(P, x, v, w, rad, force, torque)")
     L.append("    moved_on = False")
+    L.append("    done = nsteps")
+    L.append("    status = 0")
     L.append("    for s in range(nsteps):")
     L.append("        strain = clock[1] + erate * dt")
     L.append("        box_new = clock[3] * math.exp(-strain)")
     L.append("        scale = box_new / clock[2]")
     L.append("        if not moved_on:")
-    L.append("            kick_drift(x, v, w, inv_m, inv_i, force, torque, dt, scale, box_new, sref, "
-             "disp2)")
+    L.append("            if fused:")
+    L.append("                kick_drift_all(P, inv_m, inv_i, dt, scale, box_new, sref, disp2, ready)")
+    L.append("            else:")
+    L.append("                kick_drift(x, v, w, inv_m, inv_i, force, torque, dt, scale, box_new, "
+             "sref, disp2)")
     L.append("        clock[0] += dt")
     L.append("        clock[1] = strain")
     L.append("        clock[2] = box_new")
@@ -448,24 +575,47 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
     L.append("                worst = disp2[i]")
     L.append("        moved = box_new * math.sqrt(worst)")
     L.append("        if (box_new / clock[4]) * (d_max + skin) - 2.0 * moved < d_max:")
-    L.append("            return s + 1, 1")
+    L.append("            done = s + 1")
+    L.append("            status = 1")
+    L.append("            break")
     L.append("        if fused:")
     L.append("            moved_on = s + 1 < nsteps and p_target <= 0.0")
     L.append("            # the next step's box, computed exactly as at the top of the loop")
     L.append("            box_next = clock[3] * math.exp(-(strain + erate * dt))")
-    L.append("            sweep(x, v, w, rad, box_new, erate, dt, chunks, sblocks, ready, late, nstart, "
-             "nj, rstart, rk, hist, slide, fpair, tpj, force, torque, virp, prm, inv_m, inv_i, "
-             "sref, disp2, moved_on, box_next / box_new, box_next)")
+    L.append("            sweep(P, box_new, erate, dt, chunks, sblocks, ready, late, nstart, nj, rstart, "
+             "rk, hist, slide, fpair, tpj, virp, prm, inv_m, inv_i, sref, disp2, moved_on, "
+             "box_next / box_new, box_next, not moved_on)")
     L.append("        else:")
     L.append("            pair_forces(x, v, w, rad, box_new, erate, dt, blocks, nstart, nj, hist, slide, "
              "fpair, tpj, force, torque, virp, prm)")
     L.append("            finish_forces(v, w, rad, inv_m, inv_i, rstart, rk, fpair, tpj, force, torque, "
              "prm, dt)")
     L.append("        if p_target > 0.0:")
-    L.append("            pc, pk = pressure_parts(virp, mass, v, box_new)")
+    L.append("            if fused:")
+    L.append("                pc, pk = pressure_parts_records(virp, mass, P, box_new)")
+    L.append("            else:")
+    L.append("                pc, pk = pressure_parts(virp, mass, v, box_new)")
     L.append("            if pc + pk >= p_target:")
-    L.append("                return s + 1, 2")
-    L.append("    return nsteps, 0")
+    L.append("                done = s + 1")
+    L.append("                status = 2")
+    L.append("                break")
+    L.append("    if fused:")
+    L.append("        unpack(P, x, v, w, force, torque)")
+    L.append("    return done, status")
+    L.append("")
+    L.append("@nb.njit(cache=True, error_model='numpy')")
+    L.append("def pressure_parts_records(virp, mass, P, box):")
+    L.append('    """pressure_parts with the velocities read from the records."""')
+    L.append("    sv = 0.0")
+    L.append("    sk = 0.0")
+    L.append("    for i in range(virp.shape[0]):")
+    L.append("        sv += virp[i]")
+    o = RECORD_FIELDS["v"]
+    L.append(f"        v0 = P[{RECORD} * i + {o}]; v1 = P[{RECORD} * i + {o + 1}]; "
+             f"v2 = P[{RECORD} * i + {o + 2}]")
+    L.append("        sk += mass[i] * (v0 * v0 + v1 * v1 + v2 * v2)")
+    L.append("    vol3 = 3.0 * box * box * box")
+    L.append("    return sv / vol3, sk / vol3")
     L.append("")
     L.append("@nb.njit(cache=True, error_model='numpy')")
     L.append("def pressure_parts(virp, mass, v, box):")
