@@ -378,11 +378,15 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
     RP = [_flat_indexing(_record_indexing(line)) for line in RS]
     # ask for the record of the partner PREFETCH_AHEAD entries on (rows are consecutive in k)
     head = RP.index("for k0 in range(nstart[i0], nstart[i0 + 1]):") + 1
-    RP[head:head] = [
+    ahead = [
         "    kp = k0 + PREFETCH_AHEAD",
-        f"    jp = np.uint64(nj[kp if kp < k_last else k_last]) * U{RECORD}",
+        "    kp = kp if kp < k_last else k_last",
+        f"    jp = np.uint64(nj[kp]) * U{RECORD}",
         "    prefetch(P, jp); prefetch(P, jp + U8)",
     ]
+    if history:  # the spring stream too: hardware prefetch stops at page ends (-3 %)
+        ahead.append("    prefetch(histf, np.uint64(kp) * U3)")
+    RP[head:head] = ahead
     FP = [_flat_indexing(_record_indexing(line)) for line in FS]
     KP = [_flat_indexing(_record_indexing(line)) for line in K]
     R = [_flat_indexing(line) for line in R]

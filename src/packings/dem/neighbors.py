@@ -108,23 +108,34 @@ def _brute_pass(x, rad, box, skin, nstart, nj, count_only):
     return counts
 
 
-@nb.njit(cache=True)
+def index_dtype(count: int):
+    """Narrowest of int32/int64 holding indices below `count`: the pair loop streams the
+    partner indices every step, and 4 bytes per entry instead of 8 is less to stream."""
+    return np.int32 if count < 2**31 else np.int64
+
+
 def reverse_index(nstart, nj, n):
     """For each particle j, the pair slots k with nj[k] == j, ordered by the owner i."""
     m = nj.shape[0]
     rstart = np.zeros(n + 1, dtype=np.int64)
+    rk = np.empty(m, dtype=index_dtype(m))
+    _reverse_fill(nstart, nj, n, rstart, rk)
+    return rstart, rk
+
+
+@nb.njit(cache=True)
+def _reverse_fill(nstart, nj, n, rstart, rk):
+    m = nj.shape[0]
     for k in range(m):
         rstart[nj[k] + 1] += 1
     for i in range(n):
         rstart[i + 1] += rstart[i]
     fill = rstart[:-1].copy()
-    rk = np.empty(m, dtype=np.int64)
     for i in range(n):
         for k in range(nstart[i], nstart[i + 1]):
             j = nj[k]
             rk[fill[j]] = k
             fill[j] += 1
-    return rstart, rk
 
 
 @nb.njit(cache=True)
@@ -173,14 +184,14 @@ def build_list(x: np.ndarray, rad: np.ndarray, box: float, skin: float):
         counts = _cell_pass(x, rad, box, skin, ncell, cell_of, cstart, order, dummy, dummy, True)
         nstart = np.zeros(n + 1, dtype=np.int64)
         np.cumsum(counts, out=nstart[1:])
-        nj = np.empty(nstart[-1], dtype=np.int64)
+        nj = np.empty(nstart[-1], dtype=index_dtype(n))
         _cell_pass(x, rad, box, skin, ncell, cell_of, cstart, order, nstart, nj, False)
     else:
         dummy = np.zeros(1, dtype=np.int64)
         counts = _brute_pass(x, rad, box, skin, dummy, dummy, True)
         nstart = np.zeros(n + 1, dtype=np.int64)
         np.cumsum(counts, out=nstart[1:])
-        nj = np.empty(nstart[-1], dtype=np.int64)
+        nj = np.empty(nstart[-1], dtype=index_dtype(n))
         _brute_pass(x, rad, box, skin, nstart, nj, False)
     return nstart, nj
 
