@@ -84,12 +84,37 @@ def test_fused_sweep_equals_separate_passes(dense, mu):
     gives the bits of separate passes, also across list rebuilds."""
     import numba
 
-    stepwise = _compress(copy_state(dense), threads=2, mu=mu, steps=1500, batch=1500, fused=False)
+    # one step per call: kick/drift, pairs, finish as three passes
+    stepwise = _compress(copy_state(dense), threads=2, mu=mu, steps=1500, batch=1, fused=False)
+    # many steps per call: the finish pass also does the next step's kick/drift
+    batched = _compress(copy_state(dense), threads=2, mu=mu, steps=1500, batch=1500, fused=False)
     fused = _compress(copy_state(dense), threads=2, mu=mu, steps=1500, batch=1500, fused=True)
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-    assert fused.rebuilds == stepwise.rebuilds > 0
+    assert fused.rebuilds == batched.rebuilds == stepwise.rebuilds > 0
     assert fused.state.step == stepwise.state.step == dense.step + 1500
+    _same_bits(stepwise, batched)
     _same_bits(stepwise, fused)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_fused_sweep_stops_at_the_same_pressure_step(dense, threads):
+    """A run to a pressure reads the velocities from the sweep's records after every step;
+    it stops at the same step, in the same state, as the separate passes."""
+    import numba
+
+    sc = scene(contact={"mu": 0.3}, background={"gamma_b": 0.0025, "gamma_br": 0.0005})
+    out = []
+    for fused in (False, True):
+        sim = Simulation(sc, copy_state(dense), threads=threads)
+        sim.fused = fused
+        p0 = sum(sim.pressure())
+        done, status = sim.advance(20000, 1e-3, p_target=1.5 * p0)
+        out.append((sim, done, status))
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    (a, done_a, status_a), (b, done_b, status_b) = out
+    assert status_a == status_b == 2 and 0 < done_a == done_b < 20000
+    assert a.pressure() == b.pressure()
+    _same_bits(a, b)
 
 
 def test_sweep_plan_covers_every_particle_once():

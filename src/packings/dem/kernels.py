@@ -6,18 +6,23 @@ velocities, torques) is never touched. The generated module is written to a cach
 by the hash of its source and imported from there, so Numba's on-disk cache (`cache=True`)
 makes the compile cost a one-off per effect set and machine.
 
-Determinism: every pair force is computed once and stored per pair; each particle then sums its
-pairs in a canonical order (forward partners by increasing index, then reverse partners by
-increasing index). Results therefore do not depend on the thread count or on when the neighbour
-list was rebuilt.
+Determinism: every pair force is computed once; each particle sums its pairs in a canonical
+order (reverse partners by increasing index, then its own row of forward partners by increasing
+index). Results therefore do not depend on the thread count or on when the neighbour list was
+rebuilt.
 
-Locality: within one compiled `advance` call a step is a single sweep over blocks of rows: the
-pair forces of a block, then, for each of its particles that nothing later in the sweep reads,
-the reverse sums, body terms, second half kick and the next step's kick and drift. The block's
-data are still in cache for that second part, and x, v and the forces are read and written once
-per step instead of three times (benchmarks/bench_dem.py --scaling, old and new code run
-alternately: N = 262144 270 -> 245-253 ns per particle-step, N = 884736 271 -> 225-241). The
-per-particle arithmetic is exactly that of the separate passes, so the bits are the same.
+Locality: within one compiled `advance` call of N >= 16384 particles, a step is a single sweep
+over blocks of rows: the pair forces of a block, then, for each of its particles that nothing
+later in the sweep reads, the body terms, second half kick and the next step's kick and drift.
+The reverse sums of those particles are scattered by the rows into their force slot (the order
+of the rows is the canonical order), the others' are gathered from stored pair forces. The
+sweep works on one 128-byte record per particle (position, radius, velocity, spin, force,
+torque) and prefetches the record of the partner 32 list entries ahead: along a space-filling
+curve a few per cent of the partners lie far away in memory, more of them the larger N, and
+each such fetch used to stall the pair loop for a full memory latency. Measured with
+benchmarks/bench_dem.py --scaling (session 4, one thread): N = 262144 217 -> 165-170 ns per
+particle-step, N = 884736 -> 167 ns. The per-particle arithmetic is exactly that of the
+separate passes, so the bits are the same.
 """
 
 from __future__ import annotations
@@ -485,12 +490,12 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
     L.append("            clear_one(i, P)")
     L.append("")
     # record <-> arrays, once per compiled call
-    fields = [("x", 3), ("v", 3)] + ([("w", 3), ("torque", 3)] if rotation else []) + [("force", 3)]
+    fields = ["x", "v"] + (["w", "torque"] if rotation else []) + ["force"]
     L.append(f"@nb.njit({opts})")
     L.append("def pack(P, x, v, w, rad, force, torque):")
     L.append(f"    for i0 in {prange}(x.shape[0]):")
-    L.append("        i = np.uint64(i0); iR = i * U%d" % RECORD)
-    for name, _ in fields:
+    L.append(f"        i = np.uint64(i0); iR = i * U{RECORD}")
+    for name in fields:
         for c in range(3):
             L.append(f"        P[iR + U{RECORD_FIELDS[name] + c}] = {name}[i0, {c}]")
     L.append(f"        P[iR + U{RECORD_FIELDS['rad']}] = rad[i0]")
@@ -498,8 +503,8 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
     L.append(f"@nb.njit({opts})")
     L.append("def unpack(P, x, v, w, force, torque):")
     L.append(f"    for i0 in {prange}(x.shape[0]):")
-    L.append("        i = np.uint64(i0); iR = i * U%d" % RECORD)
-    for name, _ in fields:
+    L.append(f"        i = np.uint64(i0); iR = i * U{RECORD}")
+    for name in fields:
         for c in range(3):
             L.append(f"        {name}[i0, {c}] = P[iR + U{RECORD_FIELDS[name] + c}]")
     L.append("")
