@@ -2,6 +2,7 @@
 
     python benchmarks/bench_dem.py                 # N = 4096, mu = 0 and 0.1, 1 and 2 threads
     python benchmarks/bench_dem.py --scaling       # cost per particle-step, N = 1000 ... 884736
+                                                   # (sizes swept --rounds=2 times, best kept)
     python benchmarks/bench_dem.py --quick         # smaller, for a smoke check
 
 Prints numbers (and ratios against the mu = 0.1 single-thread baseline measured in the same run);
@@ -107,6 +108,7 @@ def main():
     ap.add_argument("--steps", type=int, default=2000)
     ap.add_argument("--scaling", action="store_true")
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--rounds", type=int, default=2, help="--scaling: sweeps over N (best kept)")
     ap.add_argument("--json", type=Path, default=None, help="also write the rows here")
     args = ap.parse_args()
     rows = []
@@ -119,28 +121,40 @@ def main():
     print(f"# kernel import/compile: {time.perf_counter() - t0:.2f} s (cached on disk after "
           "the first run)")
     if args.scaling:
-        # N = 1000, then 4096 * reps^3: 4096 ... 884736 (about 1e6)
+        # N = 1000, then 4096 * reps^3: 4096 ... 884736 (about 1e6). The sizes are swept
+        # `--rounds` times in turn and each size keeps its best round: a burst of load on the
+        # machine then spoils one round of one size, not the comparison.
         reps_list = [0, 1, 2, 4, 6] if not args.quick else [1, 2]
         base = jammed_state(4096)
-        for reps in reps_list:
-            st = jammed_state(1000) if reps == 0 else base if reps == 1 else tiled_state(base, reps)
-            n = st.n
-            steps = max(20, int(2e7 / n)) if not args.quick else 200
-            rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-            row = throughput(st, 0.1, 1, steps)
-            row["max_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-            row["rss_growth_mb"] = (row["max_rss_mb"] * 1024 - rss0) / 1024
-            rows.append(row)
-            print(f"N={n:>8d} mu=0.1 1 thread: {row['ns_per_particle_step']:.1f} ns/particle-step"
-                  f"  {row['particle_steps_per_s']:.3g} particle-steps/s"
-                  f"  max RSS {row['max_rss_mb']:.0f} MB", flush=True)
-        ref = next(r for r in rows if r["n"] == 4096)["ns_per_particle_step"]
-        low = min(r["ns_per_particle_step"] for r in rows)
-        for r in rows:
-            print(f"  N={r['n']:>8d}: cost ratio vs N=4096: {r['ns_per_particle_step'] / ref:.2f}"
-                  f", vs the cheapest N: {r['ns_per_particle_step'] / low:.2f}")
+        best: dict[int, dict] = {}
+        for rnd in range(args.rounds):
+            for reps in reps_list:
+                st = jammed_state(1000) if reps == 0 else base if reps == 1 else tiled_state(base, reps)
+                n = st.n
+                steps = max(20, int(2e7 / n)) if not args.quick else 200
+                row = throughput(st, 0.1, 1, steps)
+                row["max_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+                row["round"] = rnd
+                rows.append(row)
+                print(f"round {rnd + 1}/{args.rounds} N={n:>8d} mu=0.1 1 thread: "
+                      f"{row['ns_per_particle_step']:.1f} ns/particle-step"
+                      f"  {row['particle_steps_per_s']:.3g} particle-steps/s"
+                      f"  max RSS {row['max_rss_mb']:.0f} MB", flush=True)
+                if n not in best or row["ns_per_particle_step"] < best[n]["ns_per_particle_step"]:
+                    best[n] = row
+                del st
+        ref = best[4096]["ns_per_particle_step"] if 4096 in best else None
+        low = min(r["ns_per_particle_step"] for r in best.values())
+        print(f"best of {args.rounds} round(s) per N:")
+        for n, r in sorted(best.items()):
+            vs = f"cost ratio vs N=4096: {r['ns_per_particle_step'] / ref:.2f}, " if ref else ""
+            print(f"  N={n:>8d}: {r['ns_per_particle_step']:.1f} ns, {vs}"
+                  f"vs the cheapest N: {r['ns_per_particle_step'] / low:.2f}")
         print(f"  spread over N (max/min cost per particle-step): "
-              f"{max(r['ns_per_particle_step'] for r in rows) / low:.2f}")
+              f"{max(r['ns_per_particle_step'] for r in best.values()) / low:.2f}")
+        # memory: the process's peak after each size grows with the largest state so far
+        print("  max RSS after each size (MB): " + ", ".join(
+            f"N={n}: {r['max_rss_mb']:.0f}" for n, r in sorted(best.items())))
     else:
         n = 1000 if args.quick else args.n
         st = jammed_state(n)
