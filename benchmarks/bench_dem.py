@@ -127,6 +127,7 @@ def main():
         reps_list = [0, 1, 2, 4, 6] if not args.quick else [1, 2]
         base = jammed_state(4096)
         best: dict[int, dict] = {}
+        peak_rss: dict[int, float] = {}  # after each size of the first round (sizes ascend)
         for rnd in range(args.rounds):
             for reps in reps_list:
                 st = jammed_state(1000) if reps == 0 else base if reps == 1 else tiled_state(base, reps)
@@ -140,6 +141,8 @@ def main():
                       f"{row['ns_per_particle_step']:.1f} ns/particle-step"
                       f"  {row['particle_steps_per_s']:.3g} particle-steps/s"
                       f"  max RSS {row['max_rss_mb']:.0f} MB", flush=True)
+                if rnd == 0:
+                    peak_rss[n] = row["max_rss_mb"]
                 if n not in best or row["ns_per_particle_step"] < best[n]["ns_per_particle_step"]:
                     best[n] = row
                 del st
@@ -153,8 +156,8 @@ def main():
         print(f"  spread over N (max/min cost per particle-step): "
               f"{max(r['ns_per_particle_step'] for r in best.values()) / low:.2f}")
         # memory: the process's peak after each size grows with the largest state so far
-        print("  max RSS after each size (MB): " + ", ".join(
-            f"N={n}: {r['max_rss_mb']:.0f}" for n, r in sorted(best.items())))
+        print("  max RSS after each size of the first round (MB): " + ", ".join(
+            f"N={n}: {mb:.0f}" for n, mb in sorted(peak_rss.items())))
     else:
         n = 1000 if args.quick else args.n
         st = jammed_state(n)

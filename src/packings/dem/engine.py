@@ -240,8 +240,10 @@ PAIR_BLOCKS = 64
 # rows per block of the fused sweep: a block's pair and particle data (~0.5 kB per particle)
 # stay in a core's L2 cache between its pair pass and its finish
 SWEEP_BLOCK = 2048
-# the fused sweep pays off once the pair data outgrow the caches; below this size the separate
-# passes were as fast or a few per cent faster (same bits either way)
+# the fused sweep pays off once the data outgrow the caches. At N = 4096 (session 4) it was 2 %
+# faster with one thread (158 against 162 ns per particle-step) but 10 % slower with two
+# (98 against 88 ns: particles finished late gather their pair forces): separate passes below
+# this size (same bits either way)
 SWEEP_MIN_PARTICLES = 16384
 
 
