@@ -117,6 +117,58 @@ def test_fused_sweep_stops_at_the_same_pressure_step(dense, threads):
     _same_bits(a, b)
 
 
+def test_sweep_records_are_aligned_and_hold_the_state(dense):
+    from packings.dem.kernels import RECORD, RECORD_FIELDS
+
+    sim = Simulation(scene(contact={"mu": 0.3}), copy_state(dense))
+    sim.fused = True
+    sim.advance(3, 1e-4)
+    rec = sim.records.reshape(-1, RECORD)
+    assert rec.shape[0] == dense.n and sim.records.ctypes.data % 128 == 0
+    # after a call the records hold what the arrays hold (unpacked at the end)
+    for name, arr in (("x", sim.state.x), ("v", sim.state.v), ("w", sim.w), ("force", sim.force),
+                      ("torque", sim.torque)):
+        o = RECORD_FIELDS[name]
+        assert np.array_equal(rec[:, o:o + 3], arr), name
+    assert np.array_equal(rec[:, RECORD_FIELDS["rad"]], sim.rad)
+    sim.fused = False
+    sim.advance(1, 1e-4)
+    assert sim._records().shape[0] == 0  # no records held when not fused
+
+
+def test_index_arrays_are_int32_below_two_to_the_31():
+    assert nbr.index_dtype(2**31 - 1) == np.int32
+    assert nbr.index_dtype(2**31) == np.int64
+    st = packing(n=300, phi=0.6, seed=5)
+    sim = Simulation(scene(), st)
+    assert sim.nj.dtype == np.int32 and sim.rk.dtype == np.int32
+
+
+def test_prefetch_is_a_hint_only():
+    import numba
+
+    from packings.dem.prefetch import prefetch
+
+    @numba.njit
+    def summed(a, idx):
+        s = 0.0
+        for k in range(idx.shape[0]):
+            prefetch(a, idx[min(k + 4, idx.shape[0] - 1)])
+            s += a[idx[k]]
+        return s
+
+    a = np.arange(100.0)
+    idx = np.array([3, 99, 0, 50, 7], dtype=np.int64)
+    assert summed(a, idx) == a[idx].sum()
+
+    @numba.njit
+    def on_2d(b):
+        prefetch(b, 0)
+
+    with pytest.raises(numba.core.errors.TypingError):
+        on_2d(np.zeros((2, 2)))
+
+
 def test_sweep_plan_covers_every_particle_once():
     from packings.dem.engine import sweep_plan
 
