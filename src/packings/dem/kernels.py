@@ -21,7 +21,7 @@ torque) and prefetches the record of the partner 32 list entries ahead: along a 
 curve a few per cent of the partners lie far away in memory, more of them the larger N, and
 each such fetch used to stall the pair loop for a full memory latency. Measured with
 benchmarks/bench_dem.py --scaling (session 4, one thread): N = 262144 217 -> 165-170 ns per
-particle-step, N = 884736 -> 167 ns. The per-particle arithmetic is exactly that of the
+particle-step, N = 884736 -> 166-171 ns. The per-particle arithmetic is exactly that of the
 separate passes, so the bits are the same.
 """
 
@@ -106,10 +106,10 @@ def _flat_indexing(line: str) -> str:
 # grow with N along any space-filling curve) then costs one 128-byte line pair instead of a
 # line in each of six arrays. Records are 128-byte aligned; `pack`/`unpack` copy in and out.
 RECORD = 16
+RECORD_FIELDS = {"x": 0, "rad": 3, "v": 4, "w": 7, "force": 10, "torque": 13}
 # list entries between the prefetch of a partner record and its use (measured at N = 262144:
 # 0 -> 201 ns per particle-step, 8 -> 171, 16-48 -> 168-175, 64 -> 174)
 PREFETCH_AHEAD = 32
-RECORD_FIELDS = {"x": 0, "rad": 3, "v": 4, "w": 7, "force": 10, "torque": 13}
 _RECORD_VEC = re.compile(r"\b(x|v|w|force|torque)\[([ij]), ([0-2])\]")
 _RECORD_RAD = re.compile(r"\brad\[([ij])\]")
 _RECORD_BASE = re.compile(r"\b([ij]) = np\.uint64\(([^;]*)\); \1(3) = \1 \* U3")
