@@ -1,6 +1,7 @@
 """DEM throughput: particle-steps per second on a jammed packing (phi ~ 0.70).
 
     python benchmarks/bench_dem.py                 # N = 4096, mu = 0 and 0.1, 1 and 2 threads
+                                                   # (--repeats=5 interleaved rounds, best kept)
     python benchmarks/bench_dem.py --scaling       # cost per particle-step, N = 1000 ... 884736
                                                    # (sizes swept --rounds=2 times, best kept)
     python benchmarks/bench_dem.py --quick         # smaller, for a smoke check
@@ -102,6 +103,48 @@ def throughput(state: State, mu: float, threads: int, steps: int, rate: float = 
             "pairs_per_particle": sim.nj.shape[0] / st.n, "rebuilds": rebuilds}
 
 
+def interleaved_throughput(state: State, configs, steps: int, repeats: int, rate: float = 1e-6):
+    """Throughput of each (mu, threads) configuration, one simulation per configuration (all from
+    the same state), timed in `repeats` interleaved rounds of `steps` steps: every round runs each
+    configuration once, so a burst of load on the machine spoils one round of one configuration,
+    not the comparison, and the simulations age in step. The best round is reported (and the
+    median)."""
+    sims = []
+    for mu, threads in configs:
+        numba.set_num_threads(threads)
+        st = State(x=state.x.copy(), v=state.v.copy(), d=state.d, box=state.box, box0=state.box0)
+        t0 = time.perf_counter()
+        sim = Simulation(make_scene(mu), st)
+        sim.advance(20, rate)  # warm-up (and compile, cached on disk after the first run)
+        sims.append((sim, time.perf_counter() - t0))
+    runs: list[list[tuple[float, float, int]]] = [[] for _ in configs]
+    for _ in range(repeats):
+        for c, (_mu, threads) in enumerate(configs):
+            numba.set_num_threads(threads)
+            sim = sims[c][0]
+            rebuilds0 = sim.rebuilds
+            c0 = time.process_time()
+            t0 = time.perf_counter()
+            sim.advance(steps, rate)  # the production path: many steps in compiled code
+            wall = time.perf_counter() - t0
+            runs[c].append((wall, time.process_time() - c0, sim.rebuilds - rebuilds0))
+    rows = []
+    for c, (mu, threads) in enumerate(configs):
+        sim, setup = sims[c]
+        wall, cpu, rebuilds = min(runs[c])
+        median = float(np.median([r[0] for r in runs[c]]))
+        n = sim.state.n
+        rows.append({"n": n, "mu": mu, "threads": threads, "steps": steps, "repeats": repeats,
+                     "wall_s": wall, "cpu_s": cpu, "setup_s": setup,
+                     "particle_steps_per_s": n * steps / wall,
+                     "ns_per_particle_step": 1e9 * wall / (n * steps),
+                     "median_ns_per_particle_step": 1e9 * median / (n * steps),
+                     "pairs_per_particle": sim.nj.shape[0] / n, "rebuilds": rebuilds,
+                     "fused_sweep": bool(sim.fused), "round_walls_s": [r[0] for r in runs[c]],
+                     "round_rebuilds": [r[2] for r in runs[c]]})
+    return rows
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=4096)
@@ -109,6 +152,8 @@ def main():
     ap.add_argument("--scaling", action="store_true")
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--rounds", type=int, default=2, help="--scaling: sweeps over N (best kept)")
+    ap.add_argument("--repeats", type=int, default=5,
+                    help="N = 4096: interleaved timed rounds per configuration (best reported)")
     ap.add_argument("--json", type=Path, default=None, help="also write the rows here")
     args = ap.parse_args()
     rows = []
@@ -162,19 +207,32 @@ def main():
         n = 1000 if args.quick else args.n
         st = jammed_state(n)
         steps = 300 if args.quick else args.steps
-        for mu in (0.1, 0.0):
-            for threads in sorted({1, max_threads}):
-                row = throughput(st, mu, threads, steps)
-                rows.append(row)
-                print(f"N={n} phi={st.phi():.3f} mu={mu:<4} threads={threads}: "
-                      f"{row['particle_steps_per_s']:.3g} particle-steps/s "
-                      f"({row['ns_per_particle_step']:.0f} ns), cpu/wall "
-                      f"{row['cpu_s'] / row['wall_s']:.2f}, pairs/particle "
-                      f"{row['pairs_per_particle']:.1f}", flush=True)
-        base = rows[0]["particle_steps_per_s"]
+        configs = [(mu, threads) for mu in (0.1, 0.0) for threads in sorted({1, max_threads})]
+        rows = interleaved_throughput(st, configs, steps, args.repeats)
+        for row in rows:
+            print(f"N={n} phi={st.phi():.3f} mu={row['mu']:<4} threads={row['threads']}: "
+                  f"{row['particle_steps_per_s']:.3g} particle-steps/s "
+                  f"({row['ns_per_particle_step']:.0f} ns; median of {args.repeats} "
+                  f"{row['median_ns_per_particle_step']:.0f} ns), cpu/wall "
+                  f"{row['cpu_s'] / row['wall_s']:.2f}, pairs/particle "
+                  f"{row['pairs_per_particle']:.1f}, rebuilds {row['rebuilds']}", flush=True)
+        base = rows[0]
         for r in rows:
-            print(f"  mu={r['mu']:<4} threads={r['threads']}: x{r['particle_steps_per_s'] / base:.2f}"
-                  " vs mu=0.1, 1 thread")
+            print(f"  mu={r['mu']:<4} threads={r['threads']}: "
+                  f"x{r['particle_steps_per_s'] / base['particle_steps_per_s']:.2f} vs mu=0.1, "
+                  f"1 thread (best runs; medians: "
+                  f"x{base['median_ns_per_particle_step'] / r['median_ns_per_particle_step']:.2f})")
+        # 1 and 2 threads run the same trajectory bit for bit (same rebuilds in the same
+        # rounds): the round-by-round ratio is a paired comparison, robust to the state ageing
+        for mu in (0.1, 0.0):
+            one = [r for r in rows if r["mu"] == mu and r["threads"] == 1]
+            two = [r for r in rows if r["mu"] == mu and r["threads"] > 1]
+            if one and two:
+                ratios = [a / b for a, b in zip(one[0]["round_walls_s"], two[0]["round_walls_s"],
+                                                strict=True)]
+                print(f"  mu={mu:<4} {two[0]['threads']} threads vs 1, round by round: median "
+                      f"x{float(np.median(ratios)):.2f} (x{min(ratios):.2f} ... x{max(ratios):.2f};"
+                      f" rebuilds per round {one[0]['round_rebuilds']})")
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1))
     print(f"# machine: {os.cpu_count()} cpus; numba {numba.__version__}")

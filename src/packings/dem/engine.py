@@ -240,11 +240,17 @@ PAIR_BLOCKS = 64
 # rows per block of the fused sweep: a block's pair and particle data (~0.5 kB per particle)
 # stay in a core's L2 cache between its pair pass and its finish
 SWEEP_BLOCK = 2048
-# the fused sweep pays off once the data outgrow the caches. At N = 4096 (session 4) it was 2 %
-# faster with one thread (158 against 162 ns per particle-step) but 10 % slower with two
-# (98 against 88 ns: particles finished late gather their pair forces): separate passes below
-# this size (same bits either way)
+# the fused sweep pays off once the data outgrow the caches, and with one thread at any size
+# (every particle is finished inside the sweep; session 5, N = 4096: 158-160 against 162-168 ns
+# per particle-step at mu = 0.1, 83 against 94 at mu = 0). With two threads below this size it
+# is slower (session 5, N = 4096: 97-101 against 86-90 ns): the particles near the other
+# thread's half (28 % at N = 4096) are finished late, by a gather. Same bits either way.
 SWEEP_MIN_PARTICLES = 16384
+
+
+def use_sweep(n: int, threads: int) -> bool:
+    """Whether `advance` runs the fused sweep (performance only: the same bits either way)."""
+    return threads == 1 or n >= SWEEP_MIN_PARTICLES
 
 
 def balanced_blocks(nstart: np.ndarray, nblocks: int = PAIR_BLOCKS) -> np.ndarray:
@@ -276,6 +282,26 @@ def sweep_plan(nstart: np.ndarray, first_partner: np.ndarray, nchunks: int,
     ready = first_partner >= chunk_lo
     late = np.flatnonzero(~ready).astype(np.int64)
     return (np.array(chunks, dtype=np.int64), np.array(sblocks, dtype=np.int64), ready, late)
+
+
+# Relative cost of finishing a particle whose reverse partners were computed by another thread
+# (its stored pair forces are fetched from that core): measured at N = 4096 with 2 threads,
+# session 5, 14.1 against 10.3 ns per particle-step for the two halves with 1133 such particles
+# in the second (alpha = 0.67); balancing with it took the finish from 14.5 to 12.8-13.1 ns.
+LATE_FINISH_WEIGHT = 1.67
+
+
+def particle_blocks(ready: np.ndarray, nblocks: int, late_weight: float = LATE_FINISH_WEIGHT):
+    """Particle boundaries [0, ..., n] of `nblocks` blocks of about equal finishing cost (one per
+    thread, for the per-particle passes): a particle not `ready` (see `sweep_plan`) weighs
+    `late_weight`, the others 1. Performance only: any split gives the same bits."""
+    n = ready.shape[0]
+    if n == 0 or nblocks <= 1:
+        return np.array([0, n], dtype=np.int64)
+    cost = np.cumsum(np.where(ready, 1.0, late_weight))
+    targets = cost[-1] * np.arange(1, nblocks) / nblocks
+    inner = np.searchsorted(cost, targets, side="left") + 1
+    return np.unique(np.concatenate(([0], np.minimum(inner, n), [n]))).astype(np.int64)
 
 
 class Simulation:
@@ -330,7 +356,7 @@ class Simulation:
         self.disp2 = np.zeros(n)
         self.counts = np.zeros(n, dtype=np.int64)
         self.rebuilds = 0
-        self.fused = n >= SWEEP_MIN_PARTICLES
+        self.sweep: bool | None = None  # None: chosen by size and thread count (use_sweep)
         self.clock = np.array([state.t, state.strain, state.box, state.box0, state.box, state.step],
                               dtype=np.float64)
         self._build(initial=True)
@@ -387,6 +413,19 @@ class Simulation:
         first = nbr.first_reverse_partner(self.nstart, self.nj, self.state.n)
         self.chunks, self.sblocks, self.ready, self.late = sweep_plan(
             self.nstart, first, self._sweep_threads)
+        self.pblocks = particle_blocks(self.ready, self._sweep_threads)
+        self.bmax = np.zeros(self.pblocks.shape[0] - 1)
+
+    @property
+    def fused(self) -> bool:
+        """Whether steps run as the fused sweep (`sweep` forces the choice; the same bits)."""
+        if self.sweep is not None:
+            return self.sweep
+        return use_sweep(self.state.n, nb.get_num_threads())
+
+    @fused.setter
+    def fused(self, value: bool | None) -> None:
+        self.sweep = value
 
     def _records(self) -> np.ndarray:
         """The fused sweep's per-particle records, 128-byte aligned (empty when not fused)."""
@@ -410,7 +449,7 @@ class Simulation:
                       self.nj, self.hist, self.slide, self.fpair, self.tpj, self.force,
                       self.torque, self.virp, self.prm)
         k.finish_forces(st.v, self.w, self.rad, self.inv_m, self.inv_i, self.rstart, self.rk,
-                        self.fpair, self.tpj, self.force, self.torque, self.prm, dt)
+                        self.fpair, self.tpj, self.force, self.torque, self.prm, dt, self.pblocks)
 
     def _sync_state(self) -> None:
         st, c = self.state, self.clock
@@ -432,7 +471,7 @@ class Simulation:
                 self.late, self.nstart,
                 self.nj, self.rstart, self.rk, self.hist,
                 self.slide, self.fpair, self.tpj, self.virp, self.prm, self.dt,
-                self.d_max, self.skin_eff)
+                self.d_max, self.skin_eff, self.pblocks, self.bmax)
             done += n_done
             self._sync_state()
             if status == 1:  # the list expired before this step's forces: rebuild, then forces

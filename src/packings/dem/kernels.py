@@ -38,7 +38,7 @@ from types import ModuleType
 
 from packings.dem import effects as fx
 
-KERNEL_API_VERSION = "7"
+KERNEL_API_VERSION = "8"
 
 
 def cache_dir() -> Path:
@@ -110,6 +110,11 @@ RECORD_FIELDS = {"x": 0, "rad": 3, "v": 4, "w": 7, "force": 10, "torque": 13}
 # list entries between the prefetch of a partner record and its use (measured at N = 262144:
 # 0 -> 201 ns per particle-step, 8 -> 171, 16-48 -> 168-175, 64 -> 174)
 PREFETCH_AHEAD = 32
+# reverse-index entries between the prefetch of a stored pair force and its gather. With two
+# threads the partner data of the particles near the other thread's half were last written by
+# the other core; asking for them early overlaps those cross-core transfers (session 5, N = 4096,
+# 2 threads: 92-97 -> 86-90 ns per particle-step with both prefetches; 1 thread unchanged)
+GATHER_AHEAD = 16
 _RECORD_VEC = re.compile(r"\b(x|v|w|force|torque)\[([ij]), ([0-2])\]")
 _RECORD_RAD = re.compile(r"\brad\[([ij])\]")
 _RECORD_BASE = re.compile(r"\b([ij]) = np\.uint64\(([^;]*)\); \1(3) = \1 \* U3")
@@ -172,6 +177,7 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
     L.append("# unsigned indices: no negative-index wrap-around code in the hot loops")
     L.append("; ".join(f"U{c} = np.uint64({c})" for c in range(RECORD + 1)))
     L.append(f"PREFETCH_AHEAD = {PREFETCH_AHEAD}")
+    L.append(f"GATHER_AHEAD = {GATHER_AHEAD}")
     L.append("")
     # The pair kernel may fuse multiply-adds (FMA contraction only: no reassociation, no
     # finite-math assumptions; about 10 % faster). Its loops are not vectorised, so every pair
@@ -323,7 +329,12 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
         gather: list[str] = ["fx = 0.0; fy = 0.0; fz = 0.0"]
         if rotation:
             gather.append("tx = 0.0; ty = 0.0; tz = 0.0")
+        gather.append("q_last = rk.shape[0] - 1")
         gather.append("for q in range(rstart[i0], rstart[i0 + 1]):")
+        gather.append("    qp = q + GATHER_AHEAD")
+        gather.append("    qp = qp if qp < q_last else q_last")
+        gather.append("    kp = np.uint64(rk[qp]) * U3")
+        gather.append("    prefetch(fpairf, kp)" + ("; prefetch(tpjf, kp)" if rotation else ""))
         gather.append("    k = np.uint64(rk[np.uint64(q)]); k3 = k * U3")
         gather.append("    fx -= fpair[k, 0]; fy -= fpair[k, 1]; fz -= fpair[k, 2]")
         if rotation:
@@ -395,6 +406,14 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
     FP = [_flat_indexing(_record_indexing(line)) for line in FS]
     KP = [_flat_indexing(_record_indexing(line)) for line in K]
     R = [_flat_indexing(line) for line in R]
+    # the separate pair pass asks for the partner's position, velocity (and spin) as far ahead
+    head = R.index("for k0 in range(nstart[i0], nstart[i0 + 1]):") + 1
+    R[head:head] = [
+        "    kp = k0 + PREFETCH_AHEAD",
+        "    kp = kp if kp < k_last else k_last",
+        "    jp = np.uint64(nj[kp]) * U3",
+        "    prefetch(xf, jp); prefetch(vf, jp)" + ("; prefetch(wf, jp)" if rotation else ""),
+    ]
     F = [_flat_indexing(line) for line in F]
     K = [_flat_indexing(line) for line in K]
     pair_views = _flat_views("x", "v", "w", "hist", "fpair", "tpj", "force", "torque")
@@ -410,6 +429,7 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
     L.append('    Rows are split into blocks of equal pair counts, so threads share the work."""')
     _emit(L, tuple(unpack), 4)
     L.append("    half_box = 0.5 * box")
+    L.append("    k_last = nj.shape[0] - 1")
     L.append(pair_views)
     L.append(f"    for b in {prange}(blocks.shape[0] - 1):")
     L.append("        for i0 in range(blocks[b], blocks[b + 1]):")
@@ -418,28 +438,33 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
     L.append(f"@nb.njit({opts})")
     L.append(
         "def finish_forces(v, w, rad, inv_m, inv_i, rstart, rk, fpair, tpj, force, torque, "
-        "prm, dt):"
+        "prm, dt, pblocks):"
     )
     L.append('    """Add the pairs where i is the second particle (ordered by the owner), the body')
-    L.append('    terms, and the second half kick."""')
-    L.append("    n = v.shape[0]")
+    L.append('    terms, and the second half kick; one particle block per thread."""')
     _emit(L, tuple(unpack), 4)
     L.append("    half_dt = 0.5 * dt")
     L.append(_flat_views("v", "w", "fpair", "tpj", "force", "torque"))
-    L.append(f"    for i0 in {prange}(n):")
-    _emit(L, tuple(F), 8)
+    L.append(f"    for b in {prange}(pblocks.shape[0] - 1):")
+    L.append("        for i0 in range(pblocks[b], pblocks[b + 1]):")
+    _emit(L, tuple(F), 12)
     L.append("")
     L.append(f"@nb.njit({opts})")
     L.append(
-        "def kick_drift(x, v, w, inv_m, inv_i, force, torque, dt, scale, box_new, sref, disp2):"
+        "def kick_drift(x, v, w, inv_m, inv_i, force, torque, dt, scale, box_new, sref, disp2, "
+        "pblocks, bmax):"
     )
-    L.append('    """v += dt/2 a; x += v dt; x *= scale (affine); wrap; squared scaled drift."""')
-    L.append("    n = x.shape[0]")
+    L.append('    """v += dt/2 a; x += v dt; x *= scale (affine); wrap; squared scaled drift, and')
+    L.append('    its largest value per particle block (bmax)."""')
     L.append("    half_dt = 0.5 * dt")
     L.append("    inv_box = 1.0 / box_new")
     L.append(_flat_views("x", "v", "w", "force", "torque", "sref"))
-    L.append(f"    for i0 in {prange}(n):")
-    _emit(L, tuple(K), 8)
+    L.append(f"    for b in {prange}(pblocks.shape[0] - 1):")
+    L.append("        worst = 0.0")
+    L.append("        for i0 in range(pblocks[b], pblocks[b + 1]):")
+    _emit(L, tuple(K), 12)
+    L.append("            worst = d2 if d2 > worst else worst")
+    L.append("        bmax[b] = worst")
     L.append("")
 
     # ---- units of the fused sweep (on the record array P) --------------------------------------
@@ -550,7 +575,7 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
     L.append(
         "def advance(nsteps, erate, p_target, clock, x, v, w, rad, mass, inv_m, inv_i, force, "
         "torque, sref, disp2, fused, P, blocks, chunks, sblocks, ready, late, nstart, nj, rstart, "
-        "rk, hist, slide, fpair, tpj, virp, prm, dt, d_max, skin):"
+        "rk, hist, slide, fpair, tpj, virp, prm, dt, d_max, skin, pblocks, bmax):"
     )
     L.append('    """Up to nsteps steps. clock = [t, strain, box, box0, box_ref, step].')
     L.append("    Returns (steps done, status): 0 done, 1 list expired (forces of the last step")
@@ -573,15 +598,20 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
     L.append("                kick_drift_all(P, inv_m, inv_i, dt, scale, box_new, sref, disp2, ready)")
     L.append("            else:")
     L.append("                kick_drift(x, v, w, inv_m, inv_i, force, torque, dt, scale, box_new, "
-             "sref, disp2)")
+             "sref, disp2, pblocks, bmax)")
     L.append("        clock[0] += dt")
     L.append("        clock[1] = strain")
     L.append("        clock[2] = box_new")
     L.append("        clock[5] += 1.0")
     L.append("        worst = 0.0")
-    L.append("        for i in range(disp2.shape[0]):")
-    L.append("            if disp2[i] > worst:")
-    L.append("                worst = disp2[i]")
+    L.append("        if fused:")
+    L.append("            for i in range(disp2.shape[0]):")
+    L.append("                if disp2[i] > worst:")
+    L.append("                    worst = disp2[i]")
+    L.append("        else:  # the kick's block maxima (no serial pass over data of both cores)")
+    L.append("            for b in range(bmax.shape[0]):")
+    L.append("                if bmax[b] > worst:")
+    L.append("                    worst = bmax[b]")
     L.append("        moved = box_new * math.sqrt(worst)")
     L.append("        if (box_new / clock[4]) * (d_max + skin) - 2.0 * moved < d_max:")
     L.append("            done = s + 1")
@@ -598,7 +628,7 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
     L.append("            pair_forces(x, v, w, rad, box_new, erate, dt, blocks, nstart, nj, hist, slide, "
              "fpair, tpj, force, torque, virp, prm)")
     L.append("            finish_forces(v, w, rad, inv_m, inv_i, rstart, rk, fpair, tpj, force, torque, "
-             "prm, dt)")
+             "prm, dt, pblocks)")
     L.append("        if p_target > 0.0:")
     L.append("            if fused:")
     L.append("                pc, pk = pressure_parts_records(virp, mass, P, box_new)")

@@ -8,6 +8,8 @@ by merging sorted rows, so a rebuild never changes the physics.
 
 from __future__ import annotations
 
+import math
+
 import numba as nb
 import numpy as np
 
@@ -52,40 +54,82 @@ def _bin_particles(x, box, ncell):
     return cell_of, counts, order
 
 
-@nb.njit(cache=True, parallel=True)
-def _cell_pass(x, rad, box, skin, ncell, cell_of, cstart, order, nstart, nj, count_only):
+@nb.njit(cache=True)
+def _cell_sorted(x, rad, order):
+    """Positions and radii in cell order: the candidates of a cell are then contiguous."""
     n = x.shape[0]
+    xs = np.empty((n, 3))
+    rs = np.empty(n)
+    for q in range(n):
+        j = order[q]
+        xs[q, 0] = x[j, 0]
+        xs[q, 1] = x[j, 1]
+        xs[q, 2] = x[j, 2]
+        rs[q] = rad[j]
+    return xs, rs
+
+
+@nb.njit(cache=True)
+def _cell_row(i, x, rad, box, skin, ncell, cell_of, cstart, order, xs, rs, nj, base, write):
+    """Partners j > i of particle i within r_i + r_j + skin, in cell order; written to
+    nj[base:] when `write`. Returns their number. (A plain function: inside a parallel loop
+    body the same code ran 1.6 times slower.)"""
     inv_box = 1.0 / box
+    c = cell_of[i]
+    cz = c % ncell
+    cy = (c // ncell) % ncell
+    cx = c // (ncell * ncell)
+    xi0 = x[i, 0]
+    xi1 = x[i, 1]
+    xi2 = x[i, 2]
+    ri = rad[i]
+    m = 0
+    # neighbour cells with periodic wrap, by selects (ncell >= 3: 27 distinct cells)
+    for ox in range(-1, 2):
+        ax = cx + ox
+        ax = ncell - 1 if ax < 0 else (0 if ax == ncell else ax)
+        for oy in range(-1, 2):
+            ay = cy + oy
+            ay = ncell - 1 if ay < 0 else (0 if ay == ncell else ay)
+            row = (ax * ncell + ay) * ncell
+            for oz in range(-1, 2):
+                az = cz + oz
+                az = ncell - 1 if az < 0 else (0 if az == ncell else az)
+                nc = row + az
+                # a cell lists its particles by increasing index (_bin_particles): skip to
+                # the first above i
+                lo = cstart[nc]
+                hi = cstart[nc + 1]
+                while lo < hi and order[lo] <= i:
+                    lo += 1
+                for q in range(lo, hi):
+                    dx = xi0 - xs[q, 0]
+                    dy = xi1 - xs[q, 1]
+                    dz = xi2 - xs[q, 2]
+                    dx -= box * math.floor(dx * inv_box + 0.5)
+                    dy -= box * math.floor(dy * inv_box + 0.5)
+                    dz -= box * math.floor(dz * inv_box + 0.5)
+                    cut = ri + rs[q] + skin
+                    if dx * dx + dy * dy + dz * dz < cut * cut:
+                        if write:
+                            nj[base + m] = order[q]
+                        m += 1
+    return m
+
+
+@nb.njit(cache=True, parallel=True)
+def _cell_pass(x, rad, box, skin, ncell, cell_of, cstart, order, xs, rs, nstart, nj, count_only):
+    n = x.shape[0]
     counts = np.zeros(n, dtype=np.int64)
-    for i in nb.prange(n):
-        c = cell_of[i]
-        cz = c % ncell
-        cy = (c // ncell) % ncell
-        cx = c // (ncell * ncell)
-        m = 0
-        if not count_only:
-            base = nstart[i]
-        else:
-            base = 0
-        for ox in range(-1, 2):
-            for oy in range(-1, 2):
-                for oz in range(-1, 2):
-                    nc = (
-                        ((cx + ox) % ncell) * ncell + ((cy + oy) % ncell)
-                    ) * ncell + ((cz + oz) % ncell)
-                    for q in range(cstart[nc], cstart[nc + 1]):
-                        j = order[q]
-                        if j <= i:
-                            continue
-                        dx, dy, dz = separation(x, i, j, box, inv_box)
-                        cut = rad[i] + rad[j] + skin
-                        if dx * dx + dy * dy + dz * dz < cut * cut:
-                            if not count_only:
-                                nj[base + m] = j
-                            m += 1
-        counts[i] = m
-        if not count_only:
-            _insertion_sort(nj, base, base + m)
+    nblocks = min(n, 64)
+    for b in nb.prange(nblocks):
+        for i in range(b * n // nblocks, (b + 1) * n // nblocks):
+            base = 0 if count_only else nstart[i]
+            m = _cell_row(i, x, rad, box, skin, ncell, cell_of, cstart, order, xs, rs, nj, base,
+                          not count_only)
+            counts[i] = m
+            if not count_only:
+                _insertion_sort(nj, base, base + m)
     return counts
 
 
@@ -180,12 +224,14 @@ def build_list(x: np.ndarray, rad: np.ndarray, box: float, skin: float):
     ncell = int(box / cutoff)
     if ncell >= 3:
         cell_of, cstart, order = _bin_particles(x, box, ncell)
+        xs, rs = _cell_sorted(x, rad, order)
         dummy = np.zeros(1, dtype=np.int64)
-        counts = _cell_pass(x, rad, box, skin, ncell, cell_of, cstart, order, dummy, dummy, True)
+        counts = _cell_pass(x, rad, box, skin, ncell, cell_of, cstart, order, xs, rs, dummy, dummy,
+                            True)
         nstart = np.zeros(n + 1, dtype=np.int64)
         np.cumsum(counts, out=nstart[1:])
         nj = np.empty(nstart[-1], dtype=index_dtype(n))
-        _cell_pass(x, rad, box, skin, ncell, cell_of, cstart, order, nstart, nj, False)
+        _cell_pass(x, rad, box, skin, ncell, cell_of, cstart, order, xs, rs, nstart, nj, False)
     else:
         dummy = np.zeros(1, dtype=np.int64)
         counts = _brute_pass(x, rad, box, skin, dummy, dummy, True)
