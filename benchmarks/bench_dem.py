@@ -103,6 +103,35 @@ def throughput(state: State, mu: float, threads: int, steps: int, rate: float = 
             "pairs_per_particle": sim.nj.shape[0] / st.n, "rebuilds": rebuilds}
 
 
+@numba.njit(parallel=True, cache=True)
+def _compute_units(units, iters):
+    """`units` independent register-only work units (8 multiply-add chains each): what two
+    cores give when nothing is shared, the machine's own ceiling for the thread ratio."""
+    out = np.zeros(units)
+    for u in numba.prange(units):
+        a0 = 1.0 + u; a1 = 2.0; a2 = 3.0; a3 = 4.0; a4 = 5.0; a5 = 6.0; a6 = 7.0; a7 = 8.0  # noqa: E702
+        for _ in range(iters):
+            a0 = a0 * 0.9999999 + 1e-9; a1 = a1 * 0.9999999 + 1e-9  # noqa: E702
+            a2 = a2 * 0.9999999 + 1e-9; a3 = a3 * 0.9999999 + 1e-9  # noqa: E702
+            a4 = a4 * 0.9999999 + 1e-9; a5 = a5 * 0.9999999 + 1e-9  # noqa: E702
+            a6 = a6 * 0.9999999 + 1e-9; a7 = a7 * 0.9999999 + 1e-9  # noqa: E702
+        out[u] = a0 + a1 + a2 + a3 + a4 + a5 + a6 + a7
+    return out
+
+
+def machine_thread_ratio(threads: int, seconds: float = 0.2) -> float:
+    """Wall time of `threads` compute units on 1 thread over that on `threads` threads."""
+    iters = max(1, int(seconds * 1.5e8))
+    walls = []
+    for t in (1, threads):
+        numba.set_num_threads(t)
+        _compute_units(threads, 1000)
+        t0 = time.perf_counter()
+        _compute_units(threads, iters)
+        walls.append(time.perf_counter() - t0)
+    return walls[0] / walls[1]
+
+
 def interleaved_throughput(state: State, configs, steps: int, repeats: int, rate: float = 1e-6):
     """Throughput of each (mu, threads) configuration, one simulation per configuration (all from
     the same state), timed in `repeats` interleaved rounds of `steps` steps: every round runs each
@@ -118,7 +147,11 @@ def interleaved_throughput(state: State, configs, steps: int, repeats: int, rate
         sim.advance(20, rate)  # warm-up (and compile, cached on disk after the first run)
         sims.append((sim, time.perf_counter() - t0))
     runs: list[list[tuple[float, float, int]]] = [[] for _ in configs]
+    threads_max = max(t for _, t in configs)
+    machine = []
     for _ in range(repeats):
+        if threads_max > 1:
+            machine.append(machine_thread_ratio(threads_max))
         for c, (_mu, threads) in enumerate(configs):
             numba.set_num_threads(threads)
             sim = sims[c][0]
@@ -141,7 +174,7 @@ def interleaved_throughput(state: State, configs, steps: int, repeats: int, rate
                      "median_ns_per_particle_step": 1e9 * median / (n * steps),
                      "pairs_per_particle": sim.nj.shape[0] / n, "rebuilds": rebuilds,
                      "fused_sweep": bool(sim.fused), "round_walls_s": [r[0] for r in runs[c]],
-                     "round_rebuilds": [r[2] for r in runs[c]]})
+                     "round_rebuilds": [r[2] for r in runs[c]], "machine_thread_ratio": machine})
     return rows
 
 
@@ -233,6 +266,13 @@ def main():
                 print(f"  mu={mu:<4} {two[0]['threads']} threads vs 1, round by round: median "
                       f"x{float(np.median(ratios)):.2f} (x{min(ratios):.2f} ... x{max(ratios):.2f};"
                       f" rebuilds per round {one[0]['round_rebuilds']})")
+                print("    per round: " + ", ".join(
+                    f"x{r:.2f}" for r in ratios))
+        machine = rows[0]["machine_thread_ratio"]
+        if machine:
+            print("  the machine itself, register-only work units on 2 threads vs 1, per round: "
+                  + ", ".join(f"x{r:.2f}" for r in machine)
+                  + " (below x2: the other core was busy with something else)")
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1))
     print(f"# machine: {os.cpu_count()} cpus; numba {numba.__version__}")

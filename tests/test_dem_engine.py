@@ -19,6 +19,26 @@ def _list_contacts(sim):
     return {tuple(p) for p in fr["pairs"].tolist()}
 
 
+@pytest.mark.parametrize("n, box, skin, ncell", [(60, 6.0, 0.3, 3), (400, 8.0, 0.2, 4),
+                                                 (1500, 12.0, 0.4, 6)])
+def test_cell_list_equals_the_brute_force_list(n, box, skin, ncell):
+    """The whole half list (skin pairs included, rows sorted), not only the contacts: the
+    cell pass shifts periodic images by cell instead of rounding each separation, and must
+    still decide every pair exactly as the minimal-image distance does."""
+    rng = np.random.default_rng(n)
+    x = rng.uniform(0.0, box, (n, 3))
+    rad = 0.5 * rng.uniform(0.5, 1.5, n)
+    assert int(box / (2.0 * rad.max() + skin)) == ncell  # the cell path, with this grid
+    nstart, nj = nbr.build_list(x, rad, box, skin)
+    d = x[:, None, :] - x[None, :, :]
+    d -= box * np.floor(d / box + 0.5)
+    r2 = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2]
+    cut = (rad[:, None] + rad[None, :]) + skin
+    near = np.triu(r2 < cut * cut, k=1)
+    assert np.array_equal(nstart, np.concatenate(([0], np.cumsum(near.sum(axis=1)))))
+    assert np.array_equal(nj, np.nonzero(near)[1])
+
+
 @pytest.mark.parametrize("n, box", [(40, 3.2), (12, 3.1), (300, None), (2, 3.05)])
 def test_cell_list_finds_exactly_the_brute_force_contacts(n, box):
     rng = np.random.default_rng(n)

@@ -8,8 +8,6 @@ by merging sorted rows, so a rebuild never changes the physics.
 
 from __future__ import annotations
 
-import math
-
 import numba as nb
 import numpy as np
 
@@ -54,82 +52,90 @@ def _bin_particles(x, box, ncell):
     return cell_of, counts, order
 
 
-@nb.njit(cache=True)
-def _cell_sorted(x, rad, order):
-    """Positions and radii in cell order: the candidates of a cell are then contiguous."""
-    n = x.shape[0]
-    xs = np.empty((n, 3))
-    rs = np.empty(n)
-    for q in range(n):
-        j = order[q]
-        xs[q, 0] = x[j, 0]
-        xs[q, 1] = x[j, 1]
-        xs[q, 2] = x[j, 2]
-        rs[q] = rad[j]
-    return xs, rs
-
-
-@nb.njit(cache=True)
-def _cell_row(i, x, rad, box, skin, ncell, cell_of, cstart, order, xs, rs, nj, base, write):
-    """Partners j > i of particle i within r_i + r_j + skin, in cell order; written to
-    nj[base:] when `write`. Returns their number. (A plain function: inside a parallel loop
-    body the same code ran 1.6 times slower.)"""
-    inv_box = 1.0 / box
-    c = cell_of[i]
-    cz = c % ncell
-    cy = (c // ncell) % ncell
-    cx = c // (ncell * ncell)
-    xi0 = x[i, 0]
-    xi1 = x[i, 1]
-    xi2 = x[i, 2]
-    ri = rad[i]
-    m = 0
-    # neighbour cells with periodic wrap, by selects (ncell >= 3: 27 distinct cells)
-    for ox in range(-1, 2):
-        ax = cx + ox
-        ax = ncell - 1 if ax < 0 else (0 if ax == ncell else ax)
-        for oy in range(-1, 2):
-            ay = cy + oy
-            ay = ncell - 1 if ay < 0 else (0 if ay == ncell else ay)
-            row = (ax * ncell + ay) * ncell
-            for oz in range(-1, 2):
-                az = cz + oz
-                az = ncell - 1 if az < 0 else (0 if az == ncell else az)
-                nc = row + az
-                # a cell lists its particles by increasing index (_bin_particles): skip to
-                # the first above i
-                lo = cstart[nc]
-                hi = cstart[nc + 1]
-                while lo < hi and order[lo] <= i:
-                    lo += 1
-                for q in range(lo, hi):
-                    dx = xi0 - xs[q, 0]
-                    dy = xi1 - xs[q, 1]
-                    dz = xi2 - xs[q, 2]
-                    dx -= box * math.floor(dx * inv_box + 0.5)
-                    dy -= box * math.floor(dy * inv_box + 0.5)
-                    dz -= box * math.floor(dz * inv_box + 0.5)
-                    cut = ri + rs[q] + skin
-                    if dx * dx + dy * dy + dz * dz < cut * cut:
-                        if write:
-                            nj[base + m] = order[q]
-                        m += 1
-    return m
-
-
 @nb.njit(cache=True, parallel=True)
-def _cell_pass(x, rad, box, skin, ncell, cell_of, cstart, order, xs, rs, nstart, nj, count_only):
+def _cell_pass(x, rad, box, skin, ncell, cstart, order, nstart, nj, count_only):
+    """Rows of the half list (or only their lengths, `count_only`), cell by cell: the candidates
+    of a cell's 27-cell stencil are gathered once into contiguous buffers, with the periodic
+    shift of their cell, and every particle of the cell scans them in one branch-free loop.
+    The shift is the minimal image's for every pair within the cutoff (cells are at least the
+    cutoff wide and ncell >= 3), so the separations are those of `separation`, bit for bit."""
     n = x.shape[0]
+    ncells = ncell * ncell * ncell
     counts = np.zeros(n, dtype=np.int64)
-    nblocks = min(n, 64)
-    for b in nb.prange(nblocks):
-        for i in range(b * n // nblocks, (b + 1) * n // nblocks):
-            base = 0 if count_only else nstart[i]
-            m = _cell_row(i, x, rad, box, skin, ncell, cell_of, cstart, order, xs, rs, nj, base,
-                          not count_only)
-            counts[i] = m
-            if not count_only:
-                _insertion_sort(nj, base, base + m)
+    occupancy = 0
+    for c in range(ncells):
+        occupancy = max(occupancy, cstart[c + 1] - cstart[c])
+    cap = 27 * occupancy
+    nblocks = min(ncells, 64)
+    for blk in nb.prange(nblocks):
+        bx = np.empty(cap)
+        by = np.empty(cap)
+        bz = np.empty(cap)
+        sx = np.empty(cap)
+        sy = np.empty(cap)
+        sz = np.empty(cap)
+        br = np.empty(cap)
+        bj = np.empty(cap, dtype=np.int64)
+        for c in range(blk * ncells // nblocks, (blk + 1) * ncells // nblocks):
+            if cstart[c] == cstart[c + 1]:
+                continue
+            cz = c % ncell
+            cy = (c // ncell) % ncell
+            cx = c // (ncell * ncell)
+            nb_count = 0
+            for ox in range(-1, 2):
+                ax = cx + ox
+                shx = box if ax == ncell else (-box if ax < 0 else 0.0)
+                ax = ncell - 1 if ax < 0 else (0 if ax == ncell else ax)
+                for oy in range(-1, 2):
+                    ay = cy + oy
+                    shy = box if ay == ncell else (-box if ay < 0 else 0.0)
+                    ay = ncell - 1 if ay < 0 else (0 if ay == ncell else ay)
+                    for oz in range(-1, 2):
+                        az = cz + oz
+                        shz = box if az == ncell else (-box if az < 0 else 0.0)
+                        az = ncell - 1 if az < 0 else (0 if az == ncell else az)
+                        nc = (ax * ncell + ay) * ncell + az
+                        for q in range(cstart[nc], cstart[nc + 1]):
+                            j = order[q]
+                            bx[nb_count] = x[j, 0]
+                            by[nb_count] = x[j, 1]
+                            bz[nb_count] = x[j, 2]
+                            sx[nb_count] = shx
+                            sy[nb_count] = shy
+                            sz[nb_count] = shz
+                            br[nb_count] = rad[j]
+                            bj[nb_count] = j
+                            nb_count += 1
+            for p in range(cstart[c], cstart[c + 1]):
+                i = order[p]
+                xi0 = x[i, 0]
+                xi1 = x[i, 1]
+                xi2 = x[i, 2]
+                ri = rad[i]
+                if count_only:
+                    m = 0
+                    for q in range(nb_count):
+                        dx = (xi0 - bx[q]) - sx[q]
+                        dy = (xi1 - by[q]) - sy[q]
+                        dz = (xi2 - bz[q]) - sz[q]
+                        cut = ri + br[q] + skin
+                        take = (bj[q] > i) & (dx * dx + dy * dy + dz * dz < cut * cut)
+                        m += 1 if take else 0
+                    counts[i] = m
+                else:
+                    base = nstart[i]
+                    m = 0
+                    for q in range(nb_count):
+                        dx = (xi0 - bx[q]) - sx[q]
+                        dy = (xi1 - by[q]) - sy[q]
+                        dz = (xi2 - bz[q]) - sz[q]
+                        cut = ri + br[q] + skin
+                        if bj[q] > i and dx * dx + dy * dy + dz * dz < cut * cut:
+                            nj[base + m] = bj[q]
+                            m += 1
+                    counts[i] = m
+                    _insertion_sort(nj, base, base + m)
     return counts
 
 
@@ -223,15 +229,13 @@ def build_list(x: np.ndarray, rad: np.ndarray, box: float, skin: float):
     cutoff = 2.0 * float(rad.max()) + skin
     ncell = int(box / cutoff)
     if ncell >= 3:
-        cell_of, cstart, order = _bin_particles(x, box, ncell)
-        xs, rs = _cell_sorted(x, rad, order)
+        _, cstart, order = _bin_particles(x, box, ncell)
         dummy = np.zeros(1, dtype=np.int64)
-        counts = _cell_pass(x, rad, box, skin, ncell, cell_of, cstart, order, xs, rs, dummy, dummy,
-                            True)
+        counts = _cell_pass(x, rad, box, skin, ncell, cstart, order, dummy, dummy, True)
         nstart = np.zeros(n + 1, dtype=np.int64)
         np.cumsum(counts, out=nstart[1:])
         nj = np.empty(nstart[-1], dtype=index_dtype(n))
-        _cell_pass(x, rad, box, skin, ncell, cell_of, cstart, order, xs, rs, nstart, nj, False)
+        _cell_pass(x, rad, box, skin, ncell, cstart, order, nstart, nj, False)
     else:
         dummy = np.zeros(1, dtype=np.int64)
         counts = _brute_pass(x, rad, box, skin, dummy, dummy, True)
