@@ -98,6 +98,54 @@ def test_one_and_two_threads_give_identical_bits(dense, batch, fused):
     _same_bits(a, b)
 
 
+def test_particle_blocks_split_the_finishing_cost_evenly():
+    from packings.dem.engine import LATE_FINISH_WEIGHT, particle_blocks
+
+    rng = np.random.default_rng(3)
+    ready = rng.random(5000) < 0.7
+    ready[2500:] &= rng.random(2500) < 0.5  # late particles crowd the second half
+    cost = np.where(ready, 1.0, LATE_FINISH_WEIGHT)
+    for nblocks in (1, 2, 3, 7):
+        b = particle_blocks(ready, nblocks)
+        assert b[0] == 0 and b[-1] == ready.shape[0] and np.all(np.diff(b) > 0)
+        assert b.shape[0] == nblocks + 1
+        per_block = np.array([cost[lo:hi].sum() for lo, hi in zip(b[:-1], b[1:], strict=True)])
+        assert np.all(np.abs(per_block - cost.sum() / nblocks) <= 2 * LATE_FINISH_WEIGHT)
+    # the late-heavy second half gets fewer particles
+    assert particle_blocks(ready, 2)[1] > 2500
+    assert np.array_equal(particle_blocks(ready[:0], 2), [0, 0])
+
+
+def test_any_particle_split_gives_the_same_bits(dense, monkeypatch):
+    """The per-particle passes run over cost-balanced particle blocks (one per thread); the
+    split is a matter of speed only."""
+    import numba
+
+    from packings.dem import engine
+
+    a = _compress(copy_state(dense), threads=2, steps=1500, batch=500, fused=False)
+    monkeypatch.setattr(engine, "particle_blocks",
+                        lambda ready, nblocks: np.array([0, 37, ready.shape[0]]))
+    b = _compress(copy_state(dense), threads=2, steps=1500, batch=500, fused=False)
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert list(b.pblocks) == [0, 37, dense.n] and list(a.pblocks) != list(b.pblocks)
+    assert a.rebuilds == b.rebuilds > 0
+    _same_bits(a, b)
+
+
+def test_the_sweep_is_chosen_by_size_and_threads():
+    import numba
+
+    from packings.dem.engine import SWEEP_MIN_PARTICLES, SWEEP_MIN_PARTICLES_ONE_THREAD, use_sweep
+
+    assert not use_sweep(1000, 1) and use_sweep(SWEEP_MIN_PARTICLES_ONE_THREAD, 1)
+    assert not use_sweep(SWEEP_MIN_PARTICLES - 1, 2) and use_sweep(SWEEP_MIN_PARTICLES, 2)
+    sim = Simulation(scene(), packing(n=300, phi=0.6, seed=5))
+    assert sim.fused == use_sweep(300, numba.get_num_threads())
+    sim.fused = True  # a forced choice holds
+    assert sim.fused and sim.sweep is True
+
+
 @pytest.mark.parametrize("mu", [0.0, 0.3])
 def test_fused_sweep_equals_separate_passes(dense, mu):
     """The fused sweep (forces, finish and the next kick/drift in one pass over the rows)

@@ -240,17 +240,20 @@ PAIR_BLOCKS = 64
 # rows per block of the fused sweep: a block's pair and particle data (~0.5 kB per particle)
 # stay in a core's L2 cache between its pair pass and its finish
 SWEEP_BLOCK = 2048
-# the fused sweep pays off once the data outgrow the caches, and with one thread at any size
-# (every particle is finished inside the sweep; session 5, N = 4096: 158-160 against 162-168 ns
-# per particle-step at mu = 0.1, 83 against 94 at mu = 0). With two threads below this size it
-# is slower (session 5, N = 4096: 97-101 against 86-90 ns): the particles near the other
-# thread's half (28 % at N = 4096) are finished late, by a gather. Same bits either way.
+# The fused sweep pays off once the data outgrow the caches. With one thread it is ahead from a
+# few thousand particles on: every particle is finished inside the sweep, with no stored pair
+# forces to gather (session 5, mu = 0.1, best of 8 runs, ns per particle-step, separate against
+# fused: N = 1000 128-131 / 145-147, 2048 150-152 / 158-159, 4096 164-165 / 158-163,
+# 8192 165-166 / 163-164; mu = 0, N = 4096: 94 / 83). With two threads it is slower below
+# SWEEP_MIN_PARTICLES (N = 4096: 97-101 against 86-90 ns): the particles near the other thread's
+# half (28 % at N = 4096) are finished late, by a gather. Same bits either way.
 SWEEP_MIN_PARTICLES = 16384
+SWEEP_MIN_PARTICLES_ONE_THREAD = 4096
 
 
 def use_sweep(n: int, threads: int) -> bool:
     """Whether `advance` runs the fused sweep (performance only: the same bits either way)."""
-    return threads == 1 or n >= SWEEP_MIN_PARTICLES
+    return n >= (SWEEP_MIN_PARTICLES_ONE_THREAD if threads == 1 else SWEEP_MIN_PARTICLES)
 
 
 def balanced_blocks(nstart: np.ndarray, nblocks: int = PAIR_BLOCKS) -> np.ndarray:
