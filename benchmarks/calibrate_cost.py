@@ -48,7 +48,7 @@ def main() -> int:
     bench = args.results / "benchmarks"
     n = int(config["particles"]["count"])
     per_kind: dict[tuple[str, bool], list[float]] = {}
-    topo: list[float] = []
+    topo: dict[str, list[float]] = {}
     print(f"{'rule':<34}{'cpu_s':>9}{'predicted_s':>13}{'s/particle-step':>17}")
     for c in cost.rule_costs(config):
         cpu = _measured(bench, _name(c))
@@ -78,16 +78,20 @@ def main() -> int:
                 extra = f"  steps {steps:.0f} (predicted {c.steps}), dp/dstrain {slope:.3f}"
             print(f"{_name(c):<34}{cpu:>9.1f}{c.seconds:>13.1f}{per:>17.3g}{extra}")
         elif c.frames:
-            per = cpu / (c.frames * n)
-            topo.append(per)
+            # the constant that would have predicted this rule exactly (the model's
+            # tiny-friction factor stays part of the model)
+            kind = "load" if c.rule.endswith("load") else "zoom"
+            topo.setdefault(kind, []).append(
+                cost.SECONDS_PER_PARTICLE_TOPOLOGY_FRAME[kind] * cpu / c.seconds)
             print(f"{_name(c):<34}{cpu:>9.1f}{c.seconds:>13.1f}{'':>17}")
     print("\nmedian CPU s per particle-step (in use):")
     for key, vals in sorted(per_kind.items()):
         used = cost.SECONDS_PER_PARTICLE_STEP.get(key)
         print(f"  {key}: {statistics.median(vals):.3g}  ({used:.3g})  from {len(vals)} rules")
-    if topo:
-        print(f"topology CPU s per particle and frame: {statistics.median(topo):.3g} "
-              f"({cost.SECONDS_PER_PARTICLE_TOPOLOGY_FRAME:.3g}) from {len(topo)} rules")
+    for kind, vals in sorted(topo.items()):
+        used = cost.SECONDS_PER_PARTICLE_TOPOLOGY_FRAME[kind]
+        print(f"topology ({kind}) CPU s per particle and frame: {statistics.median(vals):.3g} "
+              f"({used:.3g}) from {len(vals)} rules")
     return 0
 
 
