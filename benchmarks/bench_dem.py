@@ -210,7 +210,10 @@ def main():
             for reps in reps_list:
                 st = jammed_state(1000) if reps == 0 else base if reps == 1 else tiled_state(base, reps)
                 n = st.n
-                steps = max(20, int(2e7 / n)) if not args.quick else 200
+                # at least 100 steps per compiled call: production calls `advance` once per
+                # output interval (~900 steps in the default preset), and each call packs and
+                # unpacks the sweep records (~57 ns per particle at N = 262144, session 6)
+                steps = max(100, int(2e7 / n)) if not args.quick else 200
                 row = throughput(st, 0.1, 1, steps)
                 row["max_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
                 row["round"] = rnd

@@ -164,6 +164,79 @@ def test_fused_sweep_equals_separate_passes(dense, mu):
     _same_bits(stepwise, fused)
 
 
+def _same_state_and_contacts(a, b):
+    """Bit equality of the state and of every contact, whatever the list layout."""
+    for name in ("x", "v"):
+        assert np.array_equal(getattr(a.state, name), getattr(b.state, name))
+    for name in ("w", "force", "torque", "virp"):
+        assert np.array_equal(getattr(a, name), getattr(b, name))
+    fa, fb = a.frame(0, "test"), b.frame(0, "test")
+    for key in ("pairs", "fn", "ft", "spring", "sliding"):
+        assert np.array_equal(fa[key], fb[key]), key
+
+
+def _fresh_rows(sim):
+    """Rows with a pair in the first part (apart at the list build) that touches now."""
+    st = sim.state
+    fresh = 0
+    for i in range(st.n):
+        js = sim.nj[sim.nstart[i]:sim.csplit[i]].astype(np.int64)
+        d = st.x[i] - st.x[js]
+        d -= st.box * np.round(d / st.box)
+        fresh += bool(np.any((d**2).sum(axis=1) < (sim.rad[i] + sim.rad[js]) ** 2))
+    return fresh
+
+
+def test_rows_hold_the_apart_pairs_then_the_contacts(dense):
+    """Each list row holds its build_list row as two j-sorted parts, the pairs apart at the
+    build first, the contacts after; `canon` lists the row's slots in increasing j."""
+    st = copy_state(dense)
+    sim = Simulation(scene(contact={"mu": 0.3}), st)  # the list is built at st.x
+    nstart, nj = nbr.build_list(st.x, sim.rad, st.box, sim.skin_eff)
+    assert np.array_equal(sim.nstart, nstart)
+    touching = 0
+    for i in range(st.n):
+        lo, cs, hi = sim.nstart[i], sim.csplit[i], sim.nstart[i + 1]
+        assert lo <= cs <= hi
+        assert np.array_equal(sim.nj[sim.canon[lo:hi]], nj[lo:hi])  # canonical order
+        for part, want in ((slice(lo, cs), False), (slice(cs, hi), True)):
+            js = sim.nj[part].astype(np.int64)
+            assert np.all(np.diff(js) > 0)
+            d = st.x[i] - st.x[js]
+            d -= st.box * np.round(d / st.box)
+            assert np.all(((d**2).sum(axis=1) < (sim.rad[i] + sim.rad[js]) ** 2) == want)
+        touching += hi - cs
+    assert 0 < touching < nj.shape[0]  # both parts are used
+    assert touching == len(_list_contacts(sim))
+
+
+@pytest.mark.parametrize("mu, fused", [(0.0, False), (0.3, False), (0.3, True)])
+def test_contacts_made_since_the_list_build_keep_the_canonical_sums(dense, mu, fused):
+    """A pair that was apart at the build and touches now sends its row through the canonical
+    order: the bits are those of rows kept in one sorted part, and those of another skin
+    (other lists, rebuilt at other steps)."""
+    import numba
+
+    sc = scene(contact={"mu": mu}, background={"gamma_b": 0.0025, "gamma_br": 0.0005})
+    sims = [Simulation(sc, copy_state(dense), threads=2),
+            Simulation(sc, copy_state(dense), threads=2, split_rows=False),
+            Simulation(scene(contact={"mu": mu}, background={"gamma_b": 0.0025,
+                                                             "gamma_br": 0.0005},
+                             neighbor={"skin": 0.35}), copy_state(dense), threads=2)]
+    assert np.array_equal(sims[1].csplit, sims[1].nstart[:-1])  # one part per row
+    fresh = 0
+    for _ in range(6):
+        for s in sims:
+            s.fused = fused
+            s.advance(250, 3e-4)
+        fresh = max(fresh, _fresh_rows(sims[0]))
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert fresh > 0  # the canonical path ran
+    assert sims[0].rebuilds > 0 and sims[2].rebuilds != sims[0].rebuilds
+    for other in sims[1:]:
+        _same_state_and_contacts(sims[0], other)
+
+
 @pytest.mark.parametrize("threads", [1, 2])
 def test_fused_sweep_stops_at_the_same_pressure_step(dense, threads):
     """A run to a pressure reads the velocities from the sweep's records after every step;

@@ -102,8 +102,9 @@ class MemorySink:
 
 
 @nb.njit(cache=True)
-def contact_stats(x, rad, box, nstart, nj, hist, slide, kn, kt, has_hist, counts):
-    """Contacts, energies and sliding count over the list; per-particle contact counts."""
+def contact_stats(x, rad, box, nstart, nj, canon, hist, slide, kn, kt, has_hist, counts):
+    """Contacts, energies and sliding count over the list (in canonical pair order, `canon`);
+    per-particle contact counts."""
     n = x.shape[0]
     inv_box = 1.0 / box
     m = 0
@@ -114,7 +115,8 @@ def contact_stats(x, rad, box, nstart, nj, hist, slide, kn, kt, has_hist, counts
     for i in range(n):
         counts[i] = 0
     for i in range(n):
-        for k in range(nstart[i], nstart[i + 1]):
+        for kk in range(nstart[i], nstart[i + 1]):
+            k = canon[kk]
             j = nj[k]
             dx, dy, dz = separation(x, i, j, box, inv_box)
             rs = rad[i] + rad[j]
@@ -137,13 +139,15 @@ def contact_stats(x, rad, box, nstart, nj, hist, slide, kn, kt, has_hist, counts
 
 
 @nb.njit(cache=True)
-def contact_table(x, rad, box, nstart, nj, fpair, hist, slide, has_hist):
-    """Per-contact arrays for a frame: pairs, normal force, tangential force, branch, spring."""
+def contact_table(x, rad, box, nstart, nj, canon, fpair, hist, slide, has_hist):
+    """Per-contact arrays for a frame, pairs in canonical order (i, then j): pairs, normal
+    force, tangential force, branch, spring."""
     n = x.shape[0]
     inv_box = 1.0 / box
     m = 0
     for i in range(n):
-        for k in range(nstart[i], nstart[i + 1]):
+        for kk in range(nstart[i], nstart[i + 1]):
+            k = canon[kk]
             j = nj[k]
             dx, dy, dz = separation(x, i, j, box, inv_box)
             rs = rad[i] + rad[j]
@@ -157,7 +161,8 @@ def contact_table(x, rad, box, nstart, nj, fpair, hist, slide, has_hist):
     sliding = np.zeros(m, dtype=np.bool_)
     q = 0
     for i in range(n):
-        for k in range(nstart[i], nstart[i + 1]):
+        for kk in range(nstart[i], nstart[i + 1]):
+            k = canon[kk]
             j = nj[k]
             dx, dy, dz = separation(x, i, j, box, inv_box)
             rs = rad[i] + rad[j]
@@ -311,7 +316,8 @@ class Simulation:
     """Time stepping of one state with one compiled effect set."""
 
     def __init__(self, scene: Scene, state: State, threads: int | None = None,
-                 effects: dict[str, str] | None = None, parallel: bool = True):
+                 effects: dict[str, str] | None = None, parallel: bool = True,
+                 split_rows: bool = True):
         self.scene = scene
         self.effects = dict(effects or scene.effects)
         self.kernels = compile_kernels(self.effects, parallel=parallel)
@@ -360,6 +366,9 @@ class Simulation:
         self.counts = np.zeros(n, dtype=np.int64)
         self.rebuilds = 0
         self.sweep: bool | None = None  # None: chosen by size and thread count (use_sweep)
+        # list rows as [apart | touching] parts (nbr.partition_rows); False keeps one sorted
+        # part per row. Performance only: the same bits either way
+        self.split_rows = split_rows
         self.clock = np.array([state.t, state.strain, state.box, state.box0, state.box, state.step],
                               dtype=np.float64)
         self._build(initial=True)
@@ -386,18 +395,23 @@ class Simulation:
     def _build(self, initial: bool = False) -> None:
         st = self.state
         nstart, nj = nbr.build_list(st.x, self.rad, st.box, self.skin_eff)
+        if self.split_rows:
+            nj, csplit, canon = nbr.partition_rows(st.x, self.rad, st.box, nstart, nj)
+        else:  # one part per row (sorted by j): csplit = row start, canon = identity
+            csplit = nstart[:-1].copy()
+            canon = np.arange(nj.shape[0], dtype=nbr.index_dtype(nj.shape[0]))
         m = nj.shape[0]
         if self.history:
             hist = np.zeros((m, 3))
             slide = np.zeros(m, dtype=np.bool_)
             if not initial:
-                nbr.transfer_history(self.nstart, self.nj, self.hist, self.slide,
-                                     nstart, nj, hist, slide)
+                nbr.transfer_history(self.nstart, self.nj, self.canon, self.hist, self.slide,
+                                     nstart, nj, canon, hist, slide)
             self.hist, self.slide = hist, slide
         else:
             self.hist = np.zeros((0, 3))
             self.slide = np.zeros(0, dtype=np.bool_)
-        self.nstart, self.nj = nstart, nj
+        self.nstart, self.nj, self.csplit, self.canon = nstart, nj, csplit, canon
         self.rstart, self.rk = nbr.reverse_index(nstart, nj, st.n)
         self.blocks = balanced_blocks(nstart)
         self._plan_sweep()
@@ -449,8 +463,8 @@ class Simulation:
         st = self.state
         k = self.kernels
         k.pair_forces(st.x, st.v, self.w, self.rad, st.box, erate, dt, self.blocks, self.nstart,
-                      self.nj, self.hist, self.slide, self.fpair, self.tpj, self.force,
-                      self.torque, self.virp, self.prm)
+                      self.nj, self.csplit, self.canon, self.hist, self.slide, self.fpair,
+                      self.tpj, self.force, self.torque, self.virp, self.prm)
         k.finish_forces(st.v, self.w, self.rad, self.inv_m, self.inv_i, self.rstart, self.rk,
                         self.fpair, self.tpj, self.force, self.torque, self.prm, dt, self.pblocks)
 
@@ -470,10 +484,9 @@ class Simulation:
             n_done, status = k.advance(
                 nsteps - done, erate, p_target, self.clock, self.state.x, self.state.v, self.w,
                 self.rad, self.mass, self.inv_m, self.inv_i, self.force, self.torque, self.sref,
-                self.disp2, self.fused, self._records(), self.blocks, self.chunks, self.sblocks, self.ready,
-                self.late, self.nstart,
-                self.nj, self.rstart, self.rk, self.hist,
-                self.slide, self.fpair, self.tpj, self.virp, self.prm, self.dt,
+                self.disp2, self.fused, self._records(), self.blocks, self.chunks, self.sblocks,
+                self.ready, self.late, self.nstart, self.nj, self.csplit, self.canon, self.rstart,
+                self.rk, self.hist, self.slide, self.fpair, self.tpj, self.virp, self.prm, self.dt,
                 self.d_max, self.skin_eff, self.pblocks, self.bmax)
             done += n_done
             self._sync_state()
@@ -502,8 +515,8 @@ class Simulation:
         st = self.state
         self.check_finite()
         m, ep_n, ep_t, n_slide, max_ov = contact_stats(
-            st.x, self.rad, st.box, self.nstart, self.nj, self.hist, self.slide, self.kn,
-            self.kt, self.history, self.counts)
+            st.x, self.rad, st.box, self.nstart, self.nj, self.canon, self.hist, self.slide,
+            self.kn, self.kt, self.history, self.counts)
         if max_ov > MAX_RELATIVE_OVERLAP:
             self._report_overlap()
         v2 = np.einsum("ij,ij->i", st.v, st.v)
@@ -571,8 +584,8 @@ class Simulation:
     def frame(self, stage: int, reason: str) -> dict:
         st = self.state
         pairs, fn, ft, branch, spring, sliding = contact_table(
-            st.x, self.rad, st.box, self.nstart, self.nj, self.fpair, self.hist, self.slide,
-            self.history)
+            st.x, self.rad, st.box, self.nstart, self.nj, self.canon, self.fpair, self.hist,
+            self.slide, self.history)
         w = self.w if self.rotation else np.zeros((st.n, 3))
         torque = self.torque if self.rotation else np.zeros((st.n, 3))
         return {

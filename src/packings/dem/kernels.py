@@ -38,7 +38,7 @@ from types import ModuleType
 
 from packings.dem import effects as fx
 
-KERNEL_API_VERSION = "8"
+KERNEL_API_VERSION = "9"
 
 
 def cache_dir() -> Path:
@@ -135,6 +135,18 @@ def _effects_digest() -> str:
     return hashlib.sha256(text).hexdigest()[:16]
 
 
+def _place_prefetch(lines: list[str], ahead: list[str]) -> list[str]:
+    """Each `#PREFETCH` marker line replaced by the `ahead` lines at its indentation."""
+    out: list[str] = []
+    for line in lines:
+        if line.strip() == "#PREFETCH":
+            pad = line[: len(line) - len(line.lstrip())]
+            out.extend(pad + a for a in ahead)
+        else:
+            out.append(line)
+    return out
+
+
 def _emit(lines: list[str], code: tuple[str, ...], indent: int) -> None:
     pad = " " * indent
     lines.extend(pad + c for c in code)
@@ -204,7 +216,6 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
             R.append("tx = 0.0; ty = 0.0; tz = 0.0")
         R.append("ri = rad[i]")
         R.append("fx = 0.0; fy = 0.0; fz = 0.0; vs = 0.0")
-        R.append("for k0 in range(nstart[i0], nstart[i0 + 1]):")
         body: list[str] = []
         B = body.append
         B("k = np.uint64(k0); k3 = k * U3")
@@ -236,6 +247,7 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
             B("    hist[k, 0] = 0.0; hist[k, 1] = 0.0; hist[k, 2] = 0.0")
             B("    slide[k] = False")
         B("    continue")
+        test_end = len(body)
         B("# from here on no data-dependent branches (selects instead): whether a contact slides")
         B("# or needs its spring turned is unpredictable from one pair to the next")
         B("r = math.sqrt(r2)")
@@ -305,7 +317,25 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
                 B(keep + "tpj[k, 0] = ujx; tpj[k, 1] = ujy; tpj[k, 2] = ujz")
             else:
                 B(keep + "tpj[k, 0] = 0.0; tpj[k, 1] = 0.0; tpj[k, 2] = 0.0")
-        _emit(R, tuple(body), 4)
+        # The row's first part holds the pairs apart when the list was built, the second the
+        # contacts, each sorted by j: the contact test sees a run of misses then a run of hits,
+        # and is predicted. While no pair of the first part touches, the contacts met are those
+        # of the second part in increasing j, the canonical order. One that touches is met
+        # before any contact is summed (the first part comes first): the row is then summed
+        # in canonical order (canon) instead. Either way the same operations in the same order.
+        R.append("cs = csplit[i0]")
+        R.append("fresh = False")
+        R.append("for k0 in range(nstart[i0], nstart[i0 + 1]):")
+        R.append("    #PREFETCH")
+        _emit(R, tuple(body[:test_end]), 4)
+        R.append("    if k0 < cs:  # a contact made since the list was built")
+        R.append("        fresh = True")
+        R.append("        break")
+        _emit(R, tuple(body[test_end:]), 4)
+        R.append("if fresh:")
+        R.append("    for kk in range(nstart[i0], nstart[i0 + 1]):")
+        R.append("        k0 = np.int64(canon[kk])")
+        _emit(R, tuple(body), 8)
         # scattered: the reverse sum so far (complete: all reverse partners come earlier), plus
         # the own row; gathered later: the own row alone
         own = ""
@@ -393,27 +423,25 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
         K.append("w[i, 2] += c * torque[i, 2]")
     RP = [_flat_indexing(_record_indexing(line)) for line in RS]
     # ask for the record of the partner PREFETCH_AHEAD entries on (rows are consecutive in k)
-    head = RP.index("for k0 in range(nstart[i0], nstart[i0 + 1]):") + 1
     ahead = [
-        "    kp = k0 + PREFETCH_AHEAD",
-        "    kp = kp if kp < k_last else k_last",
-        f"    jp = np.uint64(nj[kp]) * U{RECORD}",
-        "    prefetch(P, jp); prefetch(P, jp + U8)",
+        "kp = k0 + PREFETCH_AHEAD",
+        "kp = kp if kp < k_last else k_last",
+        f"jp = np.uint64(nj[kp]) * U{RECORD}",
+        "prefetch(P, jp); prefetch(P, jp + U8)",
     ]
     if history:  # the spring stream too: hardware prefetch stops at page ends (-3 %)
-        ahead.append("    prefetch(histf, np.uint64(kp) * U3)")
-    RP[head:head] = ahead
+        ahead.append("prefetch(histf, np.uint64(kp) * U3)")
+    RP = _place_prefetch(RP, ahead)
     FP = [_flat_indexing(_record_indexing(line)) for line in FS]
     KP = [_flat_indexing(_record_indexing(line)) for line in K]
     R = [_flat_indexing(line) for line in R]
     # the separate pair pass asks for the partner's position, velocity (and spin) as far ahead
-    head = R.index("for k0 in range(nstart[i0], nstart[i0 + 1]):") + 1
-    R[head:head] = [
-        "    kp = k0 + PREFETCH_AHEAD",
-        "    kp = kp if kp < k_last else k_last",
-        "    jp = np.uint64(nj[kp]) * U3",
-        "    prefetch(xf, jp); prefetch(vf, jp)" + ("; prefetch(wf, jp)" if rotation else ""),
-    ]
+    R = _place_prefetch(R, [
+        "kp = k0 + PREFETCH_AHEAD",
+        "kp = kp if kp < k_last else k_last",
+        "jp = np.uint64(nj[kp]) * U3",
+        "prefetch(xf, jp); prefetch(vf, jp)" + ("; prefetch(wf, jp)" if rotation else ""),
+    ])
     F = [_flat_indexing(line) for line in F]
     K = [_flat_indexing(line) for line in K]
     pair_views = _flat_views("x", "v", "w", "hist", "fpair", "tpj", "force", "torque")
@@ -421,8 +449,8 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
     # ---- separate passes ----------------------------------------------------------------------
     L.append(f"@nb.njit({opts}, fastmath={{'contract'}})")
     L.append(
-        "def pair_forces(x, v, w, rad, box, erate, dt, blocks, nstart, nj, hist, slide, "
-        "fpair, tpj, force, torque, virp, prm):"
+        "def pair_forces(x, v, w, rad, box, erate, dt, blocks, nstart, nj, csplit, canon, hist, "
+        "slide, fpair, tpj, force, torque, virp, prm):"
     )
     L.append('    """Every listed pair once: its force on i is stored (for j\'s sum) and summed')
     L.append("    into i's force; i's torque and virial are summed too, j's torque is stored.")
@@ -470,8 +498,8 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
     # ---- units of the fused sweep (on the record array P) --------------------------------------
     L.append(f"@nb.njit({pair_opts})")
     L.append(
-        "def pair_rows(lo, hi, P, box, erate, dt, nstart, nj, hist, slide, fpair, tpj, virp, prm, "
-        "scat, store):"
+        "def pair_rows(lo, hi, P, box, erate, dt, nstart, nj, csplit, canon, hist, slide, fpair, "
+        "tpj, virp, prm, scat, store):"
     )
     L.append('    """pair_forces for the rows lo..hi-1."""')
     _emit(L, tuple(unpack), 4)
@@ -543,17 +571,17 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
     # same bits for any chunking or thread count.
     L.append(f"@nb.njit({opts})")
     L.append(
-        "def sweep(P, box, erate, dt, chunks, sblocks, ready, late, nstart, nj, rstart, rk, hist, "
-        "slide, fpair, tpj, virp, prm, inv_m, inv_i, sref, disp2, drift, scale_next, box_next, "
-        "store):"
+        "def sweep(P, box, erate, dt, chunks, sblocks, ready, late, nstart, nj, csplit, canon, "
+        "rstart, rk, hist, slide, fpair, tpj, virp, prm, inv_m, inv_i, sref, disp2, drift, "
+        "scale_next, box_next, store):"
     )
     L.append("    sreff = sref.reshape(-1); fpairf = fpair.reshape(-1); tpjf = tpj.reshape(-1)")
     L.append("    half_dt = 0.5 * dt")
     L.append(f"    for c in {prange}(chunks.shape[0] - 1):")
     L.append("        for b in range(chunks[c], chunks[c + 1]):")
     L.append("            lo = sblocks[b]; hi = sblocks[b + 1]")
-    L.append("            pair_rows(lo, hi, P, box, erate, dt, nstart, nj, hist, slide, fpair, tpj, "
-             "virp, prm, ready, store)")
+    L.append("            pair_rows(lo, hi, P, box, erate, dt, nstart, nj, csplit, canon, hist, "
+             "slide, fpair, tpj, virp, prm, ready, store)")
     L.append("            for i in range(lo, hi):")
     L.append("                if ready[i]:")
     L.append("                    finish_one(i, P, inv_m, inv_i, rstart, rk, fpairf, tpjf, prm, "
@@ -574,8 +602,8 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
     L.append("@nb.njit(cache=True, error_model='numpy')")
     L.append(
         "def advance(nsteps, erate, p_target, clock, x, v, w, rad, mass, inv_m, inv_i, force, "
-        "torque, sref, disp2, fused, P, blocks, chunks, sblocks, ready, late, nstart, nj, rstart, "
-        "rk, hist, slide, fpair, tpj, virp, prm, dt, d_max, skin, pblocks, bmax):"
+        "torque, sref, disp2, fused, P, blocks, chunks, sblocks, ready, late, nstart, nj, csplit, "
+        "canon, rstart, rk, hist, slide, fpair, tpj, virp, prm, dt, d_max, skin, pblocks, bmax):"
     )
     L.append('    """Up to nsteps steps. clock = [t, strain, box, box0, box_ref, step].')
     L.append("    Returns (steps done, status): 0 done, 1 list expired (forces of the last step")
@@ -621,12 +649,12 @@ def generate_source(chosen: dict[str, str], parallel: bool = True) -> tuple[str,
     L.append("            moved_on = s + 1 < nsteps and p_target <= 0.0")
     L.append("            # the next step's box, computed exactly as at the top of the loop")
     L.append("            box_next = clock[3] * math.exp(-(strain + erate * dt))")
-    L.append("            sweep(P, box_new, erate, dt, chunks, sblocks, ready, late, nstart, nj, rstart, "
-             "rk, hist, slide, fpair, tpj, virp, prm, inv_m, inv_i, sref, disp2, moved_on, "
-             "box_next / box_new, box_next, not moved_on)")
+    L.append("            sweep(P, box_new, erate, dt, chunks, sblocks, ready, late, nstart, nj, "
+             "csplit, canon, rstart, rk, hist, slide, fpair, tpj, virp, prm, inv_m, inv_i, sref, "
+             "disp2, moved_on, box_next / box_new, box_next, not moved_on)")
     L.append("        else:")
-    L.append("            pair_forces(x, v, w, rad, box_new, erate, dt, blocks, nstart, nj, hist, slide, "
-             "fpair, tpj, force, torque, virp, prm)")
+    L.append("            pair_forces(x, v, w, rad, box_new, erate, dt, blocks, nstart, nj, csplit, "
+             "canon, hist, slide, fpair, tpj, force, torque, virp, prm)")
     L.append("            finish_forces(v, w, rad, inv_m, inv_i, rstart, rk, fpair, tpj, force, torque, "
              "prm, dt, pblocks)")
     L.append("        if p_target > 0.0:")

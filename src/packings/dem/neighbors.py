@@ -1,9 +1,13 @@
 """Verlet neighbour lists built with a cell grid, in canonical (sorted) order.
 
 The list holds each pair once (i < j) whose minimal-image distance is below
-`r_i + r_j + skin`; row i is sorted by j. The reverse index lists, for each particle j, the
-pairs (i, j) with i < j sorted by i. Tangential springs are carried from an old list to a new one
-by merging sorted rows, so a rebuild never changes the physics.
+`r_i + r_j + skin`; `build_list` sorts row i by j. The engine then stores each row as two
+j-sorted parts, the pairs not touching when the list was built first, the contacts after
+(`partition_rows`), with `canon` listing the row's slots in increasing j. The pair loop then
+meets a run of misses and a run of hits instead of a random pattern of both: its contact test is
+predicted. The reverse index lists, for each particle j, the pairs (i, j) with i < j sorted by i.
+Tangential springs are carried from an old list to a new one by merging rows in canonical order,
+so a rebuild never changes the physics.
 """
 
 from __future__ import annotations
@@ -201,26 +205,65 @@ def first_reverse_partner(nstart, nj, n):
 
 
 @nb.njit(cache=True, parallel=True)
-def transfer_history(old_start, old_j, old_hist, old_slide, new_start, new_j, new_hist, new_slide):
-    """Copy springs of pairs present in both lists (rows sorted by j); others start at zero."""
+def transfer_history(old_start, old_j, old_canon, old_hist, old_slide, new_start, new_j, new_canon,
+                     new_hist, new_slide):
+    """Copy springs of pairs present in both lists (rows merged in canonical order, `canon`);
+    others start at zero."""
     n = new_start.shape[0] - 1
     for i in nb.prange(n):
         p = old_start[i]
         pe = old_start[i + 1]
-        for k in range(new_start[i], new_start[i + 1]):
+        for kk in range(new_start[i], new_start[i + 1]):
+            k = new_canon[kk]
             j = new_j[k]
-            while p < pe and old_j[p] < j:
+            while p < pe and old_j[old_canon[p]] < j:
                 p += 1
-            if p < pe and old_j[p] == j:
-                new_hist[k, 0] = old_hist[p, 0]
-                new_hist[k, 1] = old_hist[p, 1]
-                new_hist[k, 2] = old_hist[p, 2]
-                new_slide[k] = old_slide[p]
+            if p < pe and old_j[old_canon[p]] == j:
+                q = old_canon[p]
+                new_hist[k, 0] = old_hist[q, 0]
+                new_hist[k, 1] = old_hist[q, 1]
+                new_hist[k, 2] = old_hist[q, 2]
+                new_slide[k] = old_slide[q]
             else:
                 new_hist[k, 0] = 0.0
                 new_hist[k, 1] = 0.0
                 new_hist[k, 2] = 0.0
                 new_slide[k] = False
+
+
+@nb.njit(cache=True, parallel=True)
+def _partition_pass(x, rad, box, nstart, nj, out_j, csplit, canon):
+    n = nstart.shape[0] - 1
+    inv_box = 1.0 / box
+    for i in nb.prange(n):
+        q = nstart[i]
+        for touching in (False, True):
+            if touching:
+                csplit[i] = q
+            for k in range(nstart[i], nstart[i + 1]):
+                j = nj[k]
+                dx, dy, dz = separation(x, i, j, box, inv_box)
+                rs = rad[i] + rad[j]
+                if (dx * dx + dy * dy + dz * dz < rs * rs) == touching:
+                    out_j[q] = j
+                    canon[k] = q
+                    q += 1
+
+
+def partition_rows(x: np.ndarray, rad: np.ndarray, box: float, nstart: np.ndarray,
+                   nj: np.ndarray):
+    """Rows of a sorted list (from `build_list`) stored as [non-touching | touching] pairs at
+    the positions x, each part sorted by j. Returns (nj, csplit, canon): row i's contacts start
+    at csplit[i], and canon[nstart[i]:nstart[i + 1]] are its slots in increasing j.
+
+    Only a performance layout: which part a pair is in never changes a result (the pair loop
+    sums every row in increasing j, see `packings.dem.kernels`)."""
+    n = x.shape[0]
+    out_j = np.empty_like(nj)
+    csplit = np.empty(n, dtype=np.int64)
+    canon = np.empty(nj.shape[0], dtype=index_dtype(nj.shape[0]))
+    _partition_pass(x, rad, box, nstart, nj, out_j, csplit, canon)
+    return out_j, csplit, canon
 
 
 def build_list(x: np.ndarray, rad: np.ndarray, box: float, skin: float):
