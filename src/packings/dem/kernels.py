@@ -11,6 +11,13 @@ order (reverse partners by increasing index, then its own row of forward partner
 index). Results therefore do not depend on the thread count or on when the neighbour list was
 rebuilt.
 
+Predicted contact test: a list row is stored as the pairs apart at the list build, then the
+contacts (`packings.dem.neighbors.partition_rows`), each part sorted by partner. The row loop's
+one data-dependent branch, contact or not, then sees a run of misses and a run of hits instead of
+a random pattern, and is predicted (session 6, one thread: N = 4096 161 -> 153 ns per
+particle-step, N = 1000 unchanged). A contact made since the build lies in the first part and is
+met before any contact is summed; that row is then summed in canonical order through `canon`.
+
 Locality: within one compiled `advance` call of N >= 16384 particles, a step is a single sweep
 over blocks of rows: the pair forces of a block, then, for each of its particles that nothing
 later in the sweep reads, the body terms, second half kick and the next step's kick and drift.
