@@ -187,11 +187,35 @@ def _fresh_rows(sim):
     return fresh
 
 
+def test_row_layout_is_chosen_by_size_with_its_own_kernel(dense, monkeypatch):
+    """Small systems keep plain sorted rows and a kernel with no canonical path (the predictor
+    learns their pattern); the two-part rows and their kernel come from SPLIT_ROWS_MIN_PARTICLES
+    on. Asking for a layout overrides the size rule."""
+    from packings.dem import engine as eng
+    from packings.dem.kernels import generate_source
+
+    sc = scene(contact={"mu": 0.3})
+    plain, _ = generate_source(sc.effects, split_rows=False)
+    split, _ = generate_source(sc.effects, split_rows=True)
+    assert "canon[kk]" in split and "k0 < cs" in split
+    assert "canon[kk]" not in plain and "k0 < cs" not in plain
+    assert eng.use_split_rows(eng.SPLIT_ROWS_MIN_PARTICLES)
+    assert not eng.use_split_rows(eng.SPLIT_ROWS_MIN_PARTICLES - 1)
+    small = Simulation(sc, copy_state(dense))
+    assert dense.n < eng.SPLIT_ROWS_MIN_PARTICLES
+    assert not small.split_rows and not small.kernels.split_rows
+    assert np.array_equal(small.csplit, small.nstart[:-1])
+    monkeypatch.setattr(eng, "SPLIT_ROWS_MIN_PARTICLES", dense.n)
+    big = Simulation(sc, copy_state(dense))
+    assert big.split_rows and big.kernels.split_rows
+    assert np.any(big.csplit > big.nstart[:-1])
+
+
 def test_rows_hold_the_apart_pairs_then_the_contacts(dense):
     """Each list row holds its build_list row as two j-sorted parts, the pairs apart at the
     build first, the contacts after; `canon` lists the row's slots in increasing j."""
     st = copy_state(dense)
-    sim = Simulation(scene(contact={"mu": 0.3}), st)  # the list is built at st.x
+    sim = Simulation(scene(contact={"mu": 0.3}), st, split_rows=True)  # list built at st.x
     nstart, nj = nbr.build_list(st.x, sim.rad, st.box, sim.skin_eff)
     assert np.array_equal(sim.nstart, nstart)
     touching = 0
@@ -218,11 +242,13 @@ def test_contacts_made_since_the_list_build_keep_the_canonical_sums(dense, mu, f
     import numba
 
     sc = scene(contact={"mu": mu}, background={"gamma_b": 0.0025, "gamma_br": 0.0005})
-    sims = [Simulation(sc, copy_state(dense), threads=2),
+    sims = [Simulation(sc, copy_state(dense), threads=2, split_rows=True),
             Simulation(sc, copy_state(dense), threads=2, split_rows=False),
             Simulation(scene(contact={"mu": mu}, background={"gamma_b": 0.0025,
                                                              "gamma_br": 0.0005},
-                             neighbor={"skin": 0.35}), copy_state(dense), threads=2)]
+                             neighbor={"skin": 0.35}), copy_state(dense), threads=2,
+                       split_rows=True)]
+    assert [s.kernels.split_rows for s in sims] == [True, False, True]
     assert np.array_equal(sims[1].csplit, sims[1].nstart[:-1])  # one part per row
     fresh = 0
     for _ in range(6):

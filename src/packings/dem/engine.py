@@ -261,6 +261,19 @@ def use_sweep(n: int, threads: int) -> bool:
     return n >= (SWEEP_MIN_PARTICLES_ONE_THREAD if threads == 1 else SWEEP_MIN_PARTICLES)
 
 
+# Two-part list rows make the pair loop's contact test predictable. Up to ~5000 list entries
+# the branch predictor learns the plain rows' pattern anyway, and the two-part kernel was slower
+# in production there (one thread, N = 1000, against the plain kernel: jammed steps the same,
+# the default loading through jamming +5 %, sessions 6-7); from N = 4096 on it pays (jammed
+# steps -5 %, compression through jamming no slower). N = 2048 was not measured.
+SPLIT_ROWS_MIN_PARTICLES = 4096
+
+
+def use_split_rows(n: int) -> bool:
+    """Whether the list rows are stored in two parts (performance only: the same bits)."""
+    return n >= SPLIT_ROWS_MIN_PARTICLES
+
+
 def balanced_blocks(nstart: np.ndarray, nblocks: int = PAIR_BLOCKS) -> np.ndarray:
     """Row boundaries [0, ..., n] splitting the half list into blocks of about equal pairs."""
     n = nstart.shape[0] - 1
@@ -317,10 +330,15 @@ class Simulation:
 
     def __init__(self, scene: Scene, state: State, threads: int | None = None,
                  effects: dict[str, str] | None = None, parallel: bool = True,
-                 split_rows: bool = True):
+                 split_rows: bool | None = None):
         self.scene = scene
         self.effects = dict(effects or scene.effects)
-        self.kernels = compile_kernels(self.effects, parallel=parallel)
+        # list rows as [apart | touching] parts (nbr.partition_rows) with the kernel that expects
+        # them, or one sorted part per row with the plain kernel. Performance only: the same
+        # bits either way. None: by size (use_split_rows)
+        self.split_rows = use_split_rows(state.n) if split_rows is None else bool(split_rows)
+        self.kernels = compile_kernels(self.effects, parallel=parallel,
+                                       split_rows=self.split_rows)
         if threads:
             nb.set_num_threads(min(int(threads), nb.config.NUMBA_NUM_THREADS))
         self.state = state
@@ -366,9 +384,6 @@ class Simulation:
         self.counts = np.zeros(n, dtype=np.int64)
         self.rebuilds = 0
         self.sweep: bool | None = None  # None: chosen by size and thread count (use_sweep)
-        # list rows as [apart | touching] parts (nbr.partition_rows); False keeps one sorted
-        # part per row. Performance only: the same bits either way
-        self.split_rows = split_rows
         self.clock = np.array([state.t, state.strain, state.box, state.box0, state.box, state.step],
                               dtype=np.float64)
         self._build(initial=True)
@@ -463,8 +478,8 @@ class Simulation:
         st = self.state
         k = self.kernels
         k.pair_forces(st.x, st.v, self.w, self.rad, st.box, erate, dt, self.blocks, self.nstart,
-                      self.nj, self.csplit, self.canon, self.hist, self.slide, self.fpair,
-                      self.tpj, self.force, self.torque, self.virp, self.prm)
+                      self.nj, *k.row_args(self.csplit, self.canon), self.hist, self.slide,
+                      self.fpair, self.tpj, self.force, self.torque, self.virp, self.prm)
         k.finish_forces(st.v, self.w, self.rad, self.inv_m, self.inv_i, self.rstart, self.rk,
                         self.fpair, self.tpj, self.force, self.torque, self.prm, dt, self.pblocks)
 
@@ -485,9 +500,9 @@ class Simulation:
                 nsteps - done, erate, p_target, self.clock, self.state.x, self.state.v, self.w,
                 self.rad, self.mass, self.inv_m, self.inv_i, self.force, self.torque, self.sref,
                 self.disp2, self.fused, self._records(), self.blocks, self.chunks, self.sblocks,
-                self.ready, self.late, self.nstart, self.nj, self.csplit, self.canon, self.rstart,
-                self.rk, self.hist, self.slide, self.fpair, self.tpj, self.virp, self.prm, self.dt,
-                self.d_max, self.skin_eff, self.pblocks, self.bmax)
+                self.ready, self.late, self.nstart, self.nj, *k.row_args(self.csplit, self.canon),
+                self.rstart, self.rk, self.hist, self.slide, self.fpair, self.tpj, self.virp,
+                self.prm, self.dt, self.d_max, self.skin_eff, self.pblocks, self.bmax)
             done += n_done
             self._sync_state()
             if status == 1:  # the list expired before this step's forces: rebuild, then forces
