@@ -4,6 +4,8 @@
                                                    # (--repeats=5 interleaved rounds, best kept)
     python benchmarks/bench_dem.py --scaling       # cost per particle-step, N = 1000 ... 884736
                                                    # (sizes swept --rounds=2 times, best kept)
+    python benchmarks/bench_dem.py --rows          # plain against two-part list rows,
+                                                   # N = 1000, 2048, 4096 (the size rule)
     python benchmarks/bench_dem.py --quick         # smaller, for a smoke check
 
 Prints numbers (and ratios against the mu = 0.1 single-thread baseline measured in the same run);
@@ -23,7 +25,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from packings.dem.engine import Simulation, State, run_protocol
+from packings.dem.engine import Simulation, State, run_protocol, use_split_rows
 from packings.dem.prepare import random_placement
 from packings.dem.scene import load_scene
 
@@ -178,12 +180,48 @@ def interleaved_throughput(state: State, configs, steps: int, repeats: int, rate
     return rows
 
 
+def row_layouts(sizes, steps: int, repeats: int, rate: float = 1e-6) -> list[dict]:
+    """Plain rows (one sorted part, plain kernel) against two-part rows at each size, mu = 0.1,
+    one thread: two simulations from the same jammed state, timed in `repeats` alternating
+    rounds. Backs `engine.SPLIT_ROWS_MIN_PARTICLES` (the same bits either way)."""
+    numba.set_num_threads(1)
+    rows = []
+    for n in sizes:
+        state = jammed_state(n)
+        sims = {}
+        for split in (False, True):
+            st = State(x=state.x.copy(), v=state.v.copy(), d=state.d, box=state.box,
+                       box0=state.box0)
+            sims[split] = Simulation(make_scene(0.1), st, split_rows=split)
+            sims[split].advance(20, rate)  # warm-up (and compile)
+        walls: dict[bool, list[float]] = {False: [], True: []}
+        for _ in range(repeats):
+            for split, sim in sims.items():
+                t0 = time.perf_counter()
+                sim.advance(steps, rate)
+                walls[split].append(time.perf_counter() - t0)
+        ns = {split: [1e9 * w / (n * steps) for w in ws] for split, ws in walls.items()}
+        row = {"n": n, "steps": steps, "repeats": repeats,
+               "plain_ns": min(ns[False]), "split_ns": min(ns[True]),
+               "plain_median_ns": float(np.median(ns[False])),
+               "split_median_ns": float(np.median(ns[True])),
+               "size_rule_splits": use_split_rows(n)}
+        rows.append(row)
+        print(f"N={n:>5d} mu=0.1 1 thread: plain rows {row['plain_ns']:.1f} ns (median "
+              f"{row['plain_median_ns']:.1f}), two-part rows {row['split_ns']:.1f} ns (median "
+              f"{row['split_median_ns']:.1f}): x{row['plain_ns'] / row['split_ns']:.3f} "
+              f"(size rule: {'two-part' if row['size_rule_splits'] else 'plain'})", flush=True)
+    return rows
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=4096)
     ap.add_argument("--steps", type=int, default=2000)
     ap.add_argument("--scaling", action="store_true")
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--rows", action="store_true",
+                    help="plain against two-part list rows at N = 1000, 2048, 4096")
     ap.add_argument("--rounds", type=int, default=2, help="--scaling: sweeps over N (best kept)")
     ap.add_argument("--repeats", type=int, default=5,
                     help="N = 4096: interleaved timed rounds per configuration (best reported)")
@@ -198,7 +236,10 @@ def main():
         compile_kernels(make_scene(mu).effects)
     print(f"# kernel import/compile: {time.perf_counter() - t0:.2f} s (cached on disk after "
           "the first run)")
-    if args.scaling:
+    if args.rows:
+        sizes = (1000,) if args.quick else (1000, 2048, 4096)
+        rows = row_layouts(sizes, 200 if args.quick else args.steps, args.repeats)
+    elif args.scaling:
         # N = 1000, then 4096 * reps^3: 4096 ... 884736 (about 1e6). The sizes are swept
         # `--rounds` times in turn and each size keeps its best round: a burst of load on the
         # machine then spoils one round of one size, not the comparison.
