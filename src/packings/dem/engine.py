@@ -263,7 +263,7 @@ def use_sweep(n: int, threads: int) -> bool:
 
 # Two-part list rows make the pair loop's contact test predictable. Up to ~5000 list entries
 # the branch predictor learns the plain rows' pattern anyway, and the two-part kernel's two
-# extra arguments cost a few microseconds per step (session 7, one thread, mu = 0.1, plain
+# extra arguments cost ~5 % of the default loading (session 7, one thread, mu = 0.1, plain
 # against two-part rows; jammed: `bench_dem.py --rows`, loading: the default load scene cut at
 # phi = 0.70): N = 1000 jammed the same, loading 73.0-73.2 s against 76.2-77.5 s;
 # N = 2048 jammed 141-143 against 135-136 ns, loading 179.3-180.4 s against 175.8-177.1 s;
