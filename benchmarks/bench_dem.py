@@ -26,7 +26,7 @@ import numba
 import numpy as np
 
 from packings.dem.engine import Simulation, State, run_protocol, use_split_rows
-from packings.dem.prepare import random_placement
+from packings.dem.prepare import numbering_curve, random_placement
 from packings.dem.scene import load_scene
 
 CACHE = Path(__file__).resolve().parent / ".cache"
@@ -45,7 +45,7 @@ def make_scene(mu: float):
 
 def jammed_state(n: int, phi: float = 0.70, seed: int = 1) -> State:
     CACHE.mkdir(exist_ok=True)
-    path = CACHE / f"jammed_n{n}_phi{phi}_s{seed}_morton.npz"
+    path = CACHE / f"jammed_n{n}_phi{phi}_s{seed}_{numbering_curve(n)}.npz"
     if path.exists():
         z = np.load(path)
         return State(x=z["x"], v=z["v"], d=z["d"], box=float(z["box"]), box0=float(z["box"]))
@@ -63,8 +63,9 @@ def jammed_state(n: int, phi: float = 0.70, seed: int = 1) -> State:
 
 def tiled_state(base: State, reps: int) -> State:
     """reps^3 periodic copies of a jammed box: an equally jammed box of reps^3 N particles
-    (preparing 1e6 particles by compression would take hours here), renumbered in Morton
-    order as `random_placement` numbers a fresh packing."""
+    (preparing 1e6 particles by compression would take hours here), renumbered as
+    `random_placement` numbers a fresh packing of that size (`spatial_order`: Morton below
+    65 536 particles, cell-lexicographic from there on)."""
     from packings.dem.prepare import spatial_order
 
     shifts = np.array([(a, b, c) for a in range(reps) for b in range(reps) for c in range(reps)],

@@ -516,3 +516,33 @@ def test_random_placement_numbers_particles_along_a_space_filling_curve():
     # still a valid placement: no overlaps
     sim = Simulation(scene(), st)
     assert sim.observe(0.0, 0)["n_contacts"] == 0
+
+
+def test_numbering_curve_is_chosen_by_size_and_keeps_cells_contiguous(monkeypatch):
+    from packings.dem import prepare
+    from packings.dem.prepare import numbering_curve, spatial_order
+
+    limit = prepare.LEXICOGRAPHIC_MIN_PARTICLES
+    assert numbering_curve(limit - 1) == "morton"
+    assert numbering_curve(limit) == "lexicographic"
+    rng = np.random.default_rng(3)
+    box = 7.0
+    x = rng.random((2000, 3)) * box
+    cells = np.minimum((x / 1.0).astype(np.int64), 6)
+    lex = spatial_order(x, box, curve="lexicographic")
+    key = (cells[lex, 0] * 7 + cells[lex, 1]) * 7 + cells[lex, 2]
+    # cells in x, then y, then z order; each cell's particles contiguous, in input order
+    assert np.all(np.diff(key) >= 0)
+    ties = np.diff(key) == 0
+    assert ties.any() and np.all(np.diff(lex)[ties] > 0)
+    morton = spatial_order(x, box, curve="morton")
+    assert np.array_equal(spatial_order(x, box), morton)  # 2000 < limit: by size, Morton
+    assert np.array_equal(np.sort(morton), np.arange(2000)) and not np.array_equal(morton, lex)
+    with pytest.raises(ValueError, match="curve = 'hilbert'"):
+        spatial_order(x, box, curve="hilbert")
+    # a fresh packing above the limit is numbered lexicographically
+    monkeypatch.setattr(prepare, "LEXICOGRAPHIC_MIN_PARTICLES", 500)
+    st = random_placement(800, 0.5, 1.5, 0.3, 5)
+    assert np.array_equal(spatial_order(st.x, st.box, curve="lexicographic"), np.arange(st.n))
+    sim = Simulation(scene(), st)
+    assert sim.observe(0.0, 0)["n_contacts"] == 0

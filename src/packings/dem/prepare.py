@@ -89,16 +89,44 @@ def _spread_bits(v: np.ndarray) -> np.ndarray:
     return v
 
 
-def spatial_order(x: np.ndarray, box: float, cell: float = 1.0) -> np.ndarray:
-    """Permutation putting particles in Morton (Z-curve) order of cells of side ~`cell`.
+# How a fresh packing is numbered. Both orders put neighbours at nearby indices; they differ in
+# where the rest of a particle's partners lie. Along the Morton curve some partners sit across
+# the boundary of a large Z-block, up to N/2 indices away (4.4 % of the list entries beyond
+# 32 768 at N = 262 144), and their records come from memory twice a step. In cell-lexicographic
+# order (x-slab, then y-pencil, then z cell) a particle's partners of higher index lie in its own
+# pencil, the next pencils of its slab, or the next slab: a few fronts that advance with the
+# sweep, each read in order (0.9 % beyond 32 768). Session 8, one thread, mu = 0.1, jammed
+# tiled boxes, ns per particle-step, Morton against lexicographic (alternating, best of 5):
+# N = 4096 146.8 / 147.7, 32 768 154.5 / 155.8, 262 144 160.3 / 149.9, 884 736 163.2 / 148.1;
+# N = 1000 125.3 / 124.9. Smaller systems keep the Morton numbering (and their bits).
+LEXICOGRAPHIC_MIN_PARTICLES = 65536
+CURVES = ("morton", "lexicographic")
+
+
+def numbering_curve(n: int) -> str:
+    """The order `random_placement` numbers n particles in (performance only)."""
+    return "lexicographic" if n >= LEXICOGRAPHIC_MIN_PARTICLES else "morton"
+
+
+def spatial_order(x: np.ndarray, box: float, cell: float = 1.0,
+                  curve: str | None = None) -> np.ndarray:
+    """Permutation numbering particles by their cell of side ~`cell`, the cells taken along
+    `curve`: "morton" (Z-curve) or "lexicographic" (x, then y, then z); None: by size
+    (`numbering_curve`). Ties within a cell keep their input order.
 
     Neighbours then have nearby indices, so the pair loop reads positions and velocities from
     a few cache lines instead of all over memory (the cost per particle-step stays flat up to
     large N), and the half list's rows are of similar length."""
+    curve = numbering_curve(x.shape[0]) if curve is None else curve
+    if curve not in CURVES:
+        raise ValueError(f"curve = {curve!r}: expected one of {', '.join(CURVES)}")
     ncell = max(1, min(int(box / cell), 2**21))
     c = np.minimum((x / (box / ncell)).astype(np.int64), ncell - 1)
-    key = _spread_bits(c[:, 0]) << np.uint64(2) | _spread_bits(c[:, 1]) << np.uint64(1) \
-        | _spread_bits(c[:, 2])
+    if curve == "lexicographic":
+        key = (c[:, 0] * ncell + c[:, 1]) * ncell + c[:, 2]
+    else:
+        key = _spread_bits(c[:, 0]) << np.uint64(2) | _spread_bits(c[:, 1]) << np.uint64(1) \
+            | _spread_bits(c[:, 2])
     return np.argsort(key, kind="stable")
 
 
@@ -110,7 +138,8 @@ def random_diameters(count: int, d_min: float, d_max: float, seed: int) -> np.nd
 
 def random_placement(count: int, d_min: float, d_max: float, phi: float, seed: int) -> State:
     """Non-overlapping random placement at volume fraction `phi` (<= 0.35) in a cubic box,
-    particles numbered in Morton order of their positions (see `spatial_order`)."""
+    particles numbered along a space-filling order of their cells: Morton below
+    `LEXICOGRAPHIC_MIN_PARTICLES`, cell-lexicographic from there on (see `spatial_order`)."""
     if phi > 0.35:
         raise ConfigError(f"initial.phi_start = {phi}: random placement needs <= 0.35")
     d = random_diameters(count, d_min, d_max, seed)
