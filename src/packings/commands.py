@@ -5,6 +5,16 @@ from __future__ import annotations
 import argparse
 
 
+def _at_least_one(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value}: must be >= 1")
+    return value
+
+
 def _simulate(args) -> int:
     from packings.dem.run import simulate
 
@@ -82,7 +92,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("simulate", help="run a DEM scene (YAML) and write an HDF5 run file")
     p.add_argument("scene", help="scene YAML file")
     p.add_argument("-o", "--output", required=True, help="output run file (.h5)")
-    p.add_argument("--threads", type=int, default=None, help="threads (default: scene or all)")
+    p.add_argument("--threads", type=_at_least_one, default=None,
+                   help="threads, >= 1 (default: the scene's, else by size and load: README)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=_simulate)
 

@@ -14,11 +14,11 @@ from packings import cost
 
 
 def run_knob(knob: str, config: dict, zoom_runs: list[str], out: str, log=None) -> pd.DataFrame:
-    import numba
+    from packings.dem.runtime import limit_threads
 
-    # as many threads as the rule was given (one): spinning idle threads of a busy machine
-    # would dominate the timings of these small systems
-    numba.set_num_threads(max(1, min(int(config.get("threads", 1)), numba.config.NUMBA_NUM_THREADS)))
+    # as many threads as the rule was given (one): threads waiting for a core of a busy
+    # machine would dominate the timings of these small systems
+    limit_threads(int(config.get("threads", 1)))
     a = config["accuracy"]
     p_z = float(config["loading"]["p_z"])
     if knob == "time_step":

@@ -26,6 +26,7 @@ from packings.config import ConfigError
 from packings.dem import neighbors as nbr
 from packings.dem.geometry import separation
 from packings.dem.kernels import RECORD, compile_kernels, describe
+from packings.dem.runtime import ThreadGovernor, check_threading_layer, choose_threads
 from packings.dem.scene import Scene, sphere_mass
 
 SERIES_COLUMNS = (
@@ -339,10 +340,14 @@ class Simulation:
         # them, or one sorted part per row with the plain kernel. Performance only: the same
         # bits either way. None: by size (use_split_rows)
         self.split_rows = use_split_rows(state.n) if split_rows is None else bool(split_rows)
+        check_threading_layer()
         self.kernels = compile_kernels(self.effects, parallel=parallel,
                                        split_rows=self.split_rows)
-        if threads:
-            nb.set_num_threads(min(int(threads), nb.config.NUMBA_NUM_THREADS))
+        # the scene's or the caller's count, else by size (runtime.choose_threads); a count
+        # that was not asked for is adapted to the machine's load during a run (ThreadGovernor)
+        self.threads = choose_threads(state.n, threads)
+        self.threads_requested = threads is not None
+        nb.set_num_threads(self.threads)
         self.state = state
         n = state.n
         d = np.ascontiguousarray(state.d, dtype=np.float64)
@@ -666,7 +671,7 @@ class Interrupted(Exception):
 def run_protocol(sim: Simulation, protocol: list[dict], output: dict, sink: Sink | None,
                  progress: Progress | None = None, stage_offset: int = 0,
                  first_frame: bool = True, resume: dict | None = None,
-                 checkpoint=None) -> dict:
+                 checkpoint=None, governor: ThreadGovernor | None = None) -> dict:
     """Run the stages of `protocol`; series and frames go to `sink`. Returns a summary.
 
     `resume` ({stage, done, n_steps}) continues inside a stage from a checkpointed state;
@@ -674,6 +679,9 @@ def run_protocol(sim: Simulation, protocol: list[dict], output: dict, sink: Sink
     True to stop the run there (raises Interrupted after the hook has saved the state)."""
     st = sim.state
     progress = progress or Progress(enabled=False)
+    # steps per compiled call from the measured cost of a step: a call lasts about
+    # runtime.CALL_WALL_S, so a stop request is answered in about that time at any size
+    governor = governor or ThreadGovernor(sim.threads, st.n, adapt=not sim.threads_requested)
     wall0 = time.perf_counter()
     steps0 = st.step
     for k, stage in enumerate(protocol):
@@ -710,11 +718,12 @@ def run_protocol(sim: Simulation, protocol: list[dict], output: dict, sink: Sink
         progress.begin(st.step)
         done_in_stage = int(resume["done"]) if resuming else 0
         p_target = float(target) if kind == "pressure" else 0.0
-        chunk_cap = 4096
         while True:
             if n_steps is not None and done_in_stage >= n_steps:
                 break
-            chunk = chunk_cap
+            threads = governor.threads()
+            nb.set_num_threads(threads)
+            chunk = governor.steps(threads)
             if n_steps is not None:
                 chunk = min(chunk, n_steps - done_in_stage)
             for every in (every_series, every_frame):
@@ -722,6 +731,7 @@ def run_protocol(sim: Simulation, protocol: list[dict], output: dict, sink: Sink
                     chunk = min(chunk, every - done_in_stage % every)
             t_chunk = time.perf_counter()
             done, status = sim.advance(chunk, erate, p_target)
+            governor.record(threads, done, time.perf_counter() - t_chunk)
             done_in_stage += done
             if status == 2:
                 break
@@ -734,11 +744,6 @@ def run_protocol(sim: Simulation, protocol: list[dict], output: dict, sink: Sink
                     {"stage": k, "done": done_in_stage, "n_steps": n_steps or 0}):
                 raise Interrupted(f"stopped at step {st.step} (stage {idx}); rerun to continue")
             if progress.enabled:
-                # keep chunks near a tenth of the progress interval
-                spent = time.perf_counter() - t_chunk
-                if spent > 0 and done == chunk:
-                    chunk_cap = int(min(max(64, chunk_cap * 0.1 * progress.every_s / spent),
-                                        1 << 20))
                 frac = done_in_stage / n_steps if n_steps else None
                 progress.maybe(sim, idx, frac)
         sim.check_finite()
@@ -751,4 +756,5 @@ def run_protocol(sim: Simulation, protocol: list[dict], output: dict, sink: Sink
     wall = time.perf_counter() - wall0
     steps = st.step - steps0
     return {"steps": steps, "wall_s": wall, "particle_steps_per_s": steps * st.n / max(wall, 1e-9),
-            "rebuilds": sim.rebuilds, "effects": describe(sim.effects)}
+            "rebuilds": sim.rebuilds, "thread_switches": governor.switches,
+            "effects": describe(sim.effects)}

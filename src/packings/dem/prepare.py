@@ -9,34 +9,31 @@ import numpy as np
 import pandas as pd
 
 from packings.config import ConfigError
-from packings.dem.engine import State
+from packings.dem.engine import Interrupted, State
 
 CSV_COLUMNS = ("x", "y", "z", "d", "vx", "vy", "vz", "wx", "wy", "wz")
 
 
-@nb.njit(cache=True)
-def _rsa(d, box, seed_positions, max_tries):
-    """Random sequential addition of spheres (largest first) without overlap."""
-    n = d.shape[0]
-    dmax = d.max()
-    ncell = max(1, int(box / dmax))
+@nb.njit(cache=True, nogil=True)
+def _rsa_extend(d, box, order, q, tries, x, cells, fill, pool, u, max_tries, q_end):
+    """Random sequential addition of spheres without overlap: place particles order[q:q_end],
+    drawing trial positions (three numbers each) from `pool`, from pool[u] on. Resumable:
+    returns (q, tries, u, status) with status 0 (order[:q_end] placed), 1 (`pool` used up
+    while placing order[q] after `tries` tries: call again with the next numbers), 2 (a cell
+    is full) or 3 (order[q] found no place in `max_tries` tries)."""
+    ncell = cells.shape[0]
     size = box / ncell
-    cap = 64
-    cells = -np.ones((ncell, ncell, ncell, cap), dtype=np.int64)
-    fill = np.zeros((ncell, ncell, ncell), dtype=np.int64)
-    x = np.empty((n, 3))
-    order = np.argsort(-d)
-    u = 0
-    for q in range(n):
+    cap = cells.shape[3]
+    while q < q_end:
         i = order[q]
-        placed = False
-        for _ in range(max_tries):
-            if u + 3 > seed_positions.shape[0]:
-                return x, -1
-            p0 = seed_positions[u] * box
-            p1 = seed_positions[u + 1] * box
-            p2 = seed_positions[u + 2] * box
+        while tries < max_tries:
+            if u + 3 > pool.shape[0]:
+                return q, tries, u, 1
+            p0 = pool[u] * box
+            p1 = pool[u + 1] * box
+            p2 = pool[u + 2] * box
             u += 3
+            tries += 1
             c0 = min(int(p0 / size), ncell - 1)
             c1 = min(int(p1 / size), ncell - 1)
             c2 = min(int(p2 / size), ncell - 1)
@@ -67,16 +64,55 @@ def _rsa(d, box, seed_positions, max_tries):
                             break
             if ok:
                 if fill[c0, c1, c2] >= cap:
-                    return x, -2
+                    return q, tries, u, 2
                 x[i, 0] = p0
                 x[i, 1] = p1
                 x[i, 2] = p2
                 cells[c0, c1, c2, fill[c0, c1, c2]] = i
                 fill[c0, c1, c2] += 1
-                placed = True
                 break
-        if not placed:
-            return x, -(3 + i)
+        if tries >= max_tries:
+            return q, tries, u, 3
+        q += 1
+        tries = 0
+    return q, tries, u, 0
+
+
+# particles per compiled placement call (~0.4 s at phi = 0.3 on the reference machine), so that
+# a stop request is answered between calls; and random numbers drawn per refill of the pool
+RSA_BATCH = 32768
+RSA_POOL = 3 * (1 << 20)
+
+
+def _rsa(d, box, rng, max_tries, total, should_stop=None):
+    """(x, status) of the placement of all particles (largest first); status as the codes of
+    `random_placement`'s error. At most `total` numbers are drawn from `rng`, in the order
+    they are used, so the placement does not depend on RSA_BATCH or RSA_POOL."""
+    n = d.shape[0]
+    ncell = max(1, int(box / d.max()))
+    cells = -np.ones((ncell, ncell, ncell, 64), dtype=np.int64)
+    fill = np.zeros((ncell, ncell, ncell), dtype=np.int64)
+    x = np.empty((n, 3))
+    order = np.argsort(-d)
+    q, tries, drawn, u = 0, 0, 0, 0
+    pool = np.zeros(0)
+    while q < n:
+        if should_stop is not None and should_stop():
+            raise Interrupted("stopped during the random placement (nothing to save); rerun "
+                              "to start again")
+        q, tries, u, status = _rsa_extend(d, box, order, q, tries, x, cells, fill, pool, u,
+                                          max_tries, min(n, q + RSA_BATCH))
+        if status == 1:
+            if drawn + 3 > total:
+                return x, -1
+            size = min(RSA_POOL, total - drawn)
+            pool = rng.random(size)
+            drawn += size
+            u = 0
+        elif status == 2:
+            return x, -2
+        elif status == 3:
+            return x, -(3 + int(order[q]))
     return x, 0
 
 
@@ -136,10 +172,12 @@ def random_diameters(count: int, d_min: float, d_max: float, seed: int) -> np.nd
     return rng.uniform(d_min, d_max, size=count)
 
 
-def random_placement(count: int, d_min: float, d_max: float, phi: float, seed: int) -> State:
+def random_placement(count: int, d_min: float, d_max: float, phi: float, seed: int,
+                     should_stop=None) -> State:
     """Non-overlapping random placement at volume fraction `phi` (<= 0.35) in a cubic box,
     particles numbered along a space-filling order of their cells: Morton below
-    `LEXICOGRAPHIC_MIN_PARTICLES`, cell-lexicographic from there on (see `spatial_order`)."""
+    `LEXICOGRAPHIC_MIN_PARTICLES`, cell-lexicographic from there on (see `spatial_order`).
+    `should_stop()`, asked between compiled calls (~0.4 s), raises Interrupted when true."""
     if phi > 0.35:
         raise ConfigError(f"initial.phi_start = {phi}: random placement needs <= 0.35")
     d = random_diameters(count, d_min, d_max, seed)
@@ -150,8 +188,7 @@ def random_placement(count: int, d_min: float, d_max: float, phi: float, seed: i
             f"the largest diameter {d.max():.3g}; use more particles or set box.length")
     rng = np.random.default_rng([seed, 1])
     tries = 20000
-    pool = rng.random(3 * tries * 4 + 3 * count * 200)
-    x, status = _rsa(d, box, pool, tries)
+    x, status = _rsa(d, box, rng, tries, 3 * tries * 4 + 3 * count * 200, should_stop)
     if status != 0:
         raise ConfigError(f"random placement at phi = {phi} failed (code {status}); lower phi_start")
     # particle ids are labels of a random packing: number them along a space-filling curve

@@ -4,8 +4,10 @@ meets I/O (reading initial files, writing the run file)."""
 from __future__ import annotations
 
 import hashlib
+import os
 import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -14,6 +16,7 @@ import yaml
 from packings.dem import effects as fx
 from packings.dem.engine import (
     SERIES_COLUMNS,
+    Interrupted,
     MemorySink,
     Progress,
     Simulation,
@@ -22,31 +25,53 @@ from packings.dem.engine import (
 )
 from packings.dem.kernels import describe
 from packings.dem.prepare import random_placement, state_from_csv
+from packings.dem.runtime import active_layer, check_threading_layer
 from packings.dem.scene import Scene, load_scene
 
 
-def prepare_random(scene: Scene, threads: int | None = None, log=None) -> State:
-    """Random placement at low density, then frictionless compression to initial.phi."""
+def prepare_random(scene: Scene, threads: int | None = None, log=None, stop=None,
+                   checkpoint=None, resume: tuple | None = None) -> State:
+    """Random placement at low density, then frictionless compression to initial.phi.
+
+    `stop()` is asked between compiled calls of the placement; `checkpoint(position)` (see
+    `run_protocol`) saves the compression and may stop it; `resume` = (state, position)
+    continues a compression from such a checkpoint."""
     init = scene.raw["initial"]
     part = scene.raw["particles"]
-    state = random_placement(int(part["count"]), float(part["diameter_min"]),
-                             float(part["diameter_max"]), float(init["phi_start"]),
-                             int(part["seed"]))
+    if resume is None:
+        if log is not None:
+            print(f"preparing: random placement of {int(part['count'])} particles at phi = "
+                  f"{float(init['phi_start'])}", file=log, flush=True)
+        state = random_placement(int(part["count"]), float(part["diameter_min"]),
+                                 float(part["diameter_max"]), float(init["phi_start"]),
+                                 int(part["seed"]), should_stop=stop)
+        position = None
+    else:
+        state, position = resume
     frictionless = fx.choose_effects({**scene.contact, "mu": 0.0}, scene.background)
     sim = Simulation(scene, state, threads=threads, effects=frictionless)
+    if checkpoint is not None:
+        checkpoint.sim = sim
     protocol = [{"strain_rate": float(init["strain_rate"]), "until": {"phi": float(init["phi"])}}]
     if float(init.get("relax", 0.0)) > 0:
         protocol.append({"strain_rate": 0.0, "until": {"duration": float(init["relax"])}})
+    if log is not None:
+        print(f"preparing: frictionless compression to phi = {float(init['phi'])}", file=log,
+              flush=True)
     summary = run_protocol(sim, protocol, {}, None, Progress(enabled=log is not None,
-                                                             stream=log))
+                                                             stream=log),
+                           resume=position, checkpoint=checkpoint)
     if log is not None:
         print(f"prepared phi = {state.phi():.5f} in {summary['steps']} steps", file=log)
+    if checkpoint is not None:  # the prepared packing is kept until the run's own checkpoint
+        checkpoint.save({"stage": len(protocol), "done": 0, "n_steps": 0})
     # the frictional stages start from this configuration with fresh forces and springs
     return State(x=state.x, v=state.v, d=state.d, box=state.box, box0=state.box0,
                  strain=state.strain, t=state.t, step=state.step)
 
 
-def initial_state(scene: Scene, threads: int | None = None, log=None) -> State:
+def initial_state(scene: Scene, threads: int | None = None, log=None, stop=None,
+                  checkpoint=None, resume: tuple | None = None) -> State:
     from packings.io import state_from_frame
 
     init = scene.raw["initial"]
@@ -61,48 +86,112 @@ def initial_state(scene: Scene, threads: int | None = None, log=None) -> State:
             state.torque = None
             state.virial = None
         return state
-    return prepare_random(scene, threads=threads, log=log)
+    return prepare_random(scene, threads=threads, log=log, stop=stop, checkpoint=checkpoint,
+                          resume=resume)
 
 
-class Checkpointer:
-    """Saves the full state every `every_s` seconds of wall time and when SIGTERM/SIGINT
-    arrives (SLURM sends SIGTERM before its kill); asks the protocol to stop after a signal."""
+# Seconds a stop request may take before the process ends without a new checkpoint (the last
+# one stays): compiled calls last ~runtime.CALL_WALL_S, so this is reached only when the main
+# thread is held elsewhere (a cold compilation, a huge frame). SLURM's default grace is 30 s.
+STOP_GRACE_S = 8.0
+EXIT_INTERRUPTED = 75  # EX_TEMPFAIL: rerun the same command to continue
 
-    def __init__(self, sim: Simulation, sink, path: Path, every_s: float, digest: str,
-                 log=None):
-        self.sim, self.sink, self.path = sim, sink, path
-        self.every_s, self.digest, self.log = every_s, digest, log
-        self.last = time.monotonic()
-        self.stop = False
-        self.previous = {}
+
+class StopSignals:
+    """SIGTERM and SIGINT for the whole of a run. While `armed` (a state can be checkpointed)
+    a signal only sets `requested`, answered by the checkpointer after the current compiled
+    call; otherwise it raises Interrupted at once (nothing to save yet). A watchdog thread,
+    woken through the signal wakeup fd even while compiled code holds the main thread, ends
+    the process with EXIT_INTERRUPTED if it is still alive `grace_s` after the signal."""
+
+    SIGNALS = (signal.SIGTERM, signal.SIGINT)
+
+    def __init__(self, grace_s: float = STOP_GRACE_S, log=None):
+        self.grace_s, self.log = grace_s, log
+        self.requested = False
+        self.armed = False
+        self.previous: dict = {}
+        self._wakeup = None
+        self._done = threading.Event()
+
+    def __call__(self) -> bool:
+        return self.requested
 
     def _handler(self, signum, frame):
-        self.stop = True
+        self.requested = True
+        if not self.armed:
+            raise Interrupted(f"{signal.Signals(signum).name} before there was a state to "
+                              "save; rerun to start again")
+
+    def _watch(self, fd: int) -> None:
+        while True:
+            try:
+                data = os.read(fd, 64)
+            except OSError:
+                return
+            if not data:
+                return
+            if any(b in {int(s) for s in self.SIGNALS} for b in data):
+                if self._done.wait(self.grace_s):
+                    return
+                stream = self.log or sys.stderr
+                print(f"packings: still running {self.grace_s:.0f} s after the stop signal: "
+                      "exiting without a new checkpoint (the last one is kept)", file=stream,
+                      flush=True)
+                os._exit(EXIT_INTERRUPTED)
 
     def __enter__(self):
-        for sig in (signal.SIGTERM, signal.SIGINT):
-            try:
-                self.previous[sig] = signal.signal(sig, self._handler)
-            except ValueError:  # not the main thread: no signal handling
-                pass
+        if threading.current_thread() is not threading.main_thread():
+            return self  # signals reach the main thread only
+        for sig in self.SIGNALS:
+            self.previous[sig] = signal.signal(sig, self._handler)
+        r, w = os.pipe()
+        os.set_blocking(w, False)
+        self._pipe = (r, w)
+        self._wakeup = signal.set_wakeup_fd(w, warn_on_full_buffer=False)
+        threading.Thread(target=self._watch, args=(r,), daemon=True,
+                         name="packings-stop-watchdog").start()
         return self
 
     def __exit__(self, *exc):
+        self._done.set()
+        if self._wakeup is not None:
+            signal.set_wakeup_fd(self._wakeup)
+            os.close(self._pipe[1])  # the watchdog reads EOF and ends
+            self._wakeup = None
         for sig, handler in self.previous.items():
             signal.signal(sig, handler)
+        self.previous = {}
         return False
 
+
+class Checkpointer:
+    """Saves the full state every `every_s` seconds of wall time and when a stop is requested
+    (SLURM sends SIGTERM before its kill); asks the protocol to stop after a request. Without a
+    sink it checkpoints the preparation (position marked `preparation`)."""
+
+    def __init__(self, sim: Simulation | None, sink, path: Path, every_s: float, digest: str,
+                 stop: StopSignals, log=None):
+        self.sim, self.sink, self.path = sim, sink, path
+        self.every_s, self.digest, self.log, self.stop = every_s, digest, log, stop
+        self.last = time.monotonic()
+
     def __call__(self, position: dict) -> bool:
-        if self.stop or time.monotonic() - self.last >= self.every_s:
+        if self.stop.requested or time.monotonic() - self.last >= self.every_s:
             self.save(position)
-        return self.stop
+        return self.stop.requested
 
     def save(self, position: dict) -> None:
         from packings.io import write_checkpoint
 
-        self.sink.flush()
+        counters = {}
+        if self.sink is not None:
+            self.sink.flush()
+            counters = self.sink.counters()
+        else:
+            position = {**position, "preparation": 1}
         write_checkpoint(self.path, self.sim.frame(-1, "checkpoint"), self.sim.state.d,
-                         position, self.sink.counters(), self.digest)
+                         position, counters, self.digest)
         self.last = time.monotonic()
         if self.log is not None:
             print(f"checkpoint at step {self.sim.state.step} -> {self.path}", file=self.log,
@@ -121,67 +210,123 @@ def simulate(scene: Scene | str | Path, output: str | Path | None = None,
     """Run `scene`; write `output` (HDF5) or return a MemorySink when output is None.
 
     With an output file the run checkpoints itself (every output.checkpoint_every_s seconds of
-    wall time and on SIGTERM/SIGINT); running the same scene to the same output again continues
-    from the last checkpoint and yields the same data bit for bit."""
-    from packings.io import HDF5Sink, read_checkpoint
-
+    wall time, at the end of a random-start preparation, and on SIGTERM/SIGINT, which end the
+    run with Interrupted within seconds); running the same scene to the same output again
+    continues from the last checkpoint and yields the same data bit for bit."""
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
+    check_threading_layer()
     log = log if log is not None else (sys.stderr if progress else None)
     threads = threads or scene.raw.get("threads")
-    resume = None
-    ckpt = None
-    digest = scene_digest(scene)
-    if output is not None:
-        output = Path(output)
-        ckpt = output.with_name(output.name + ".ckpt")
-        part = output.with_name(output.name + ".part")
-        if ckpt.exists() and part.exists():
-            state, position, counters, stored = read_checkpoint(ckpt)
-            if stored == digest:
-                resume = (position, counters)
-                if log is not None:
-                    print(f"resuming from {ckpt} at step {state.step}", file=log)
-            elif log is not None:
-                print(f"ignoring {ckpt}: it belongs to another scene", file=log)
-    if resume is None:
-        state = initial_state(scene, threads=threads, log=log)
+    if output is None:
+        return _simulate_in_memory(scene, threads, log)
+    with StopSignals(log=log) as stop:
+        return _simulate_to_file(scene, Path(output), threads, log, stop)
+
+
+def _simulate_in_memory(scene: Scene, threads, log) -> MemorySink:
+    state = initial_state(scene, threads=threads, log=log)
     sim = Simulation(scene, state, threads=threads)
-    if log is not None:
-        print(f"effects: {describe(sim.effects)}", file=log)
-        print(f"N = {state.n}, dt = {sim.dt:.6g} (t_c,min = {sim.tc_min:.6g}), "
-              f"phi = {state.phi():.5f}", file=log)
-    sink = HDF5Sink(output, SERIES_COLUMNS) if output is not None else MemorySink()
-    meta = {
+    _print_start(sim, log)
+    sink = MemorySink()
+    sink.start(_meta(scene, sim), state.d)
+    summary = run_protocol(sim, scene.protocol, scene.output, sink, _progress(scene, log))
+    _print_done(summary, log)
+    return sink
+
+
+def _meta(scene: Scene, sim: Simulation) -> dict:
+    return {
         "scene": yaml.safe_dump(scene.raw, sort_keys=False),
         "effects": dict(sim.effects),
         "dt": sim.dt,
         "tc_min": sim.tc_min,
         "mu": float(scene.contact.get("mu", 0.0)),
+        "threads": sim.threads,
+        "threading_layer": active_layer(),
     }
-    if resume is not None:
-        sink.resume(resume[1])
-    else:
-        sink.start(meta, state.d)
-    progress_lines = Progress(every_s=float(scene.output.get("progress_every_s", 10.0)),
-                              enabled=log is not None, stream=log)
-    try:
-        if isinstance(sink, HDF5Sink):
-            every = float(scene.output.get("checkpoint_every_s", 300.0))
-            with Checkpointer(sim, sink, ckpt, every, digest, log) as saver:
-                summary = run_protocol(sim, scene.protocol, scene.output, sink, progress_lines,
-                                       resume=resume[0] if resume else None, checkpoint=saver)
-        else:
-            summary = run_protocol(sim, scene.protocol, scene.output, sink, progress_lines)
-    except BaseException:
-        if isinstance(sink, HDF5Sink):
-            sink.close(complete=False)  # keeps RUN.h5.part, readable up to its last frame
-        raise
-    if isinstance(sink, HDF5Sink):
-        sink.close({k: v for k, v in summary.items() if k != "effects"})
-        for leftover in (ckpt, ckpt.with_name(ckpt.name + ".prev")):
-            leftover.unlink(missing_ok=True)
+
+
+def _progress(scene: Scene, log) -> Progress:
+    return Progress(every_s=float(scene.output.get("progress_every_s", 10.0)),
+                    enabled=log is not None, stream=log)
+
+
+def _print_start(sim: Simulation, log) -> None:
+    if log is None:
+        return
+    state = sim.state
+    print(f"effects: {describe(sim.effects)}", file=log)
+    print(f"N = {state.n}, dt = {sim.dt:.6g} (t_c,min = {sim.tc_min:.6g}), "
+          f"phi = {state.phi():.5f}, {sim.threads} thread{'s' if sim.threads > 1 else ''} "
+          f"({active_layer() or 'no'} threading layer)", file=log, flush=True)
+
+
+def _print_done(summary: dict, log) -> None:
     if log is not None:
         print(f"done: {summary['steps']} steps, {summary['wall_s']:.1f} s, "
-              f"{summary['particle_steps_per_s']:.3g} particle-steps/s", file=log)
-    return sink if output is None else summary
+              f"{summary['particle_steps_per_s']:.3g} particle-steps/s", file=log, flush=True)
+
+
+def _read_resume(ckpt: Path, part: Path, digest: str, log):
+    """(state, position, counters) of a checkpoint this scene can continue from, else None."""
+    from packings.io import read_checkpoint
+
+    if not ckpt.exists():
+        return None
+    state, position, counters, stored = read_checkpoint(ckpt)
+    if stored != digest:
+        if log is not None:
+            print(f"ignoring {ckpt}: it belongs to another scene", file=log)
+        return None
+    if not position.get("preparation") and not part.exists():
+        return None
+    if log is not None:
+        what = "preparation" if position.get("preparation") else "run"
+        print(f"resuming the {what} from {ckpt} at step {state.step}", file=log)
+    return state, position, counters
+
+
+def _simulate_to_file(scene: Scene, output: Path, threads, log, stop: StopSignals) -> dict:
+    from packings.io import HDF5Sink
+
+    digest = scene_digest(scene)
+    ckpt = output.with_name(output.name + ".ckpt")
+    part = output.with_name(output.name + ".part")
+    every = float(scene.output.get("checkpoint_every_s", 300.0))
+    found = _read_resume(ckpt, part, digest, log)
+    resume = None
+    if found is not None and not found[1].get("preparation"):
+        state, position, counters = found
+        resume = (position, counters)
+    else:
+        prep = Checkpointer(None, None, ckpt, every, digest, stop, log)
+        stop.armed = True
+        state = initial_state(scene, threads=threads, log=log, stop=stop, checkpoint=prep,
+                              resume=found[:2] if found is not None else None)
+        # until the run's first checkpoint a stop only loses the set-up of the run (the
+        # prepared packing, if any, is on disk)
+        stop.armed = False
+    sim = Simulation(scene, state, threads=threads)
+    _print_start(sim, log)
+    sink = HDF5Sink(output, SERIES_COLUMNS)
+    try:
+        if resume is not None:
+            sink.resume(resume[1])
+        else:
+            sink.start(_meta(scene, sim), state.d)
+        saver = Checkpointer(sim, sink, ckpt, every, digest, stop, log)
+        stop.armed = True
+        if stop.requested:  # asked while setting up: the checkpoint on disk still holds
+            raise Interrupted(f"stopped at step {sim.state.step} before the run; rerun to "
+                              "continue")
+        summary = run_protocol(sim, scene.protocol, scene.output, sink, _progress(scene, log),
+                               resume=resume[0] if resume else None, checkpoint=saver)
+    except BaseException:
+        sink.close(complete=False)  # keeps RUN.h5.part, readable up to its last frame
+        raise
+    sink.close({k: v for k, v in summary.items() if k != "effects"})
+    for leftover in (ckpt, ckpt.with_name(ckpt.name + ".prev")):
+        leftover.unlink(missing_ok=True)
+    _print_done(summary, log)
+    return summary
