@@ -68,12 +68,19 @@ def test_default_run_picks_openmp_and_exits_even_with_tbb_installed(tmp_path):
     scene = _scene(tmp_path, 200, [{"strain_rate": 1e-4, "until": {"steps": 20000}}])
     proc = _simulate(scene, tmp_path / "run.h5")
     try:
-        _, err = proc.communicate(timeout=240)
+        _wait_for(proc, "done:", timeout=240)
+    except AssertionError:
+        proc.kill()
+        raise
+    t_done = time.monotonic()
+    try:
+        proc.wait(timeout=30)
     except subprocess.TimeoutExpired:
         proc.kill()
-        pytest.fail("a default 200-particle run did not finish and exit within 240 s")
-    assert proc.returncode == 0, err
-    assert "done:" in err
+        pytest.fail("the process kept running 30 s after 'done:'")
+    # exits within seconds of its last line (with TBB it spun for minutes in its finalisation)
+    assert time.monotonic() - t_done < 10.0
+    assert proc.returncode == 0
     meta = read_meta(tmp_path / "run.h5")
     assert meta["threading_layer"] == "omp"
     assert meta["threads"] == 1  # 200 particles: below the two-thread size
@@ -105,8 +112,10 @@ def test_every_allowed_layer_gives_the_same_bits(tmp_path):
         # two threads, so that the layer really schedules the work
         proc = _simulate(scene, out, "--threads", "2",
                          env=_env(PACKINGS_THREADING_LAYER=layer))
-        _, err = proc.communicate(timeout=240)
-        assert proc.returncode == 0, err
+        _wait_for(proc, "done:", timeout=240)
+        t_done = time.monotonic()
+        assert proc.wait(timeout=30) == 0
+        assert time.monotonic() - t_done < 10.0, f"{layer}: slow exit after 'done:'"
         meta = read_meta(out)
         assert meta["threading_layer"] == layer and meta["threads"] == min(
             2, runtime.available_threads())
