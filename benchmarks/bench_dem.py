@@ -184,7 +184,7 @@ def interleaved_throughput(state: State, configs, steps: int, repeats: int, rate
 def row_layouts(sizes, steps: int, repeats: int, rate: float = 1e-6) -> list[dict]:
     """Plain rows (one sorted part, plain kernel) against two-part rows at each size, mu = 0.1,
     one thread: two simulations from the same jammed state, timed in `repeats` alternating
-    rounds. Backs `engine.SPLIT_ROWS_MIN_PARTICLES` (the same bits either way)."""
+    rounds. Backs `plan.SPLIT_ROWS_MIN_PARTICLES` (the same bits either way)."""
     numba.set_num_threads(1)
     rows = []
     for n in sizes:
@@ -254,7 +254,7 @@ def main():
                 n = st.n
                 # at least 100 steps per compiled call: production calls `advance` once per
                 # output interval (~900 steps in the default preset), and each call packs and
-                # unpacks the sweep records (~57 ns per particle at N = 262144, session 6)
+                # unpacks the sweep records (~57 ns per particle at N = 262144)
                 steps = max(100, int(2e7 / n)) if not args.quick else 200
                 row = throughput(st, 0.1, 1, steps)
                 row["max_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024

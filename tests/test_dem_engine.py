@@ -121,10 +121,10 @@ def test_any_particle_split_gives_the_same_bits(dense, monkeypatch):
     split is a matter of speed only."""
     import numba
 
-    from packings.dem import engine
+    from packings.dem import simulation
 
     a = _compress(copy_state(dense), threads=2, steps=1500, batch=500, fused=False)
-    monkeypatch.setattr(engine, "particle_blocks",
+    monkeypatch.setattr(simulation, "particle_blocks",
                         lambda ready, nblocks: np.array([0, 37, ready.shape[0]]))
     b = _compress(copy_state(dense), threads=2, steps=1500, batch=500, fused=False)
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
@@ -205,7 +205,9 @@ def test_row_layout_is_chosen_by_size_with_its_own_kernel(dense, monkeypatch):
     assert dense.n < eng.SPLIT_ROWS_MIN_PARTICLES
     assert not small.split_rows and not small.kernels.split_rows
     assert np.array_equal(small.csplit, small.nstart[:-1])
-    monkeypatch.setattr(eng, "SPLIT_ROWS_MIN_PARTICLES", dense.n)
+    from packings.dem import plan
+
+    monkeypatch.setattr(plan, "SPLIT_ROWS_MIN_PARTICLES", dense.n)
     big = Simulation(sc, copy_state(dense))
     assert big.split_rows and big.kernels.split_rows
     assert np.any(big.csplit > big.nstart[:-1])
@@ -360,7 +362,8 @@ def test_sweep_plan_covers_every_particle_once():
 
 def test_restart_from_frame_is_bit_exact(dense, tmp_path):
     from packings.dem.engine import SERIES_COLUMNS
-    from packings.io import HDF5Sink, state_from_frame
+    from packings.dem.run import restart_state
+    from packings.io import HDF5Sink
 
     sc = scene(contact={"mu": 0.1}, background={"gamma_b": 0.0025, "gamma_br": 0.0005})
     proto = [{"strain_rate": 1e-4, "until": {"steps": 800}}]
@@ -374,11 +377,11 @@ def test_restart_from_frame_is_bit_exact(dense, tmp_path):
     sink.start({"effects": dict(sim_a.effects)}, dense.d)
     run_protocol(sim_a, proto, {}, sink)
     sink.close()
-    restored, effects = state_from_frame(path, -1)
+    restored, effects = restart_state(path, -1)
     assert dict(effects) == dict(sim_a.effects)
     assert Simulation(sc, restored).pressure() == \
         sim_a.pressure()
-    restored, _ = state_from_frame(path, -1)
+    restored, _ = restart_state(path, -1)
     sim_b, _ = run(sc, restored, proto)
     assert sim_b.state.step == sim_full.state.step == dense.step + 1600
     assert np.array_equal(sim_b.state.x, sim_full.state.x)

@@ -197,7 +197,8 @@ def test_sigterm_mid_run_at_4000_particles_checkpoints_and_exits_75_within_10_s(
     assert latency < 10.0, f"exited {latency:.1f} s after SIGTERM"
     ckpt = tmp_path / "run.h5.ckpt"
     state, position, _, _ = read_checkpoint(ckpt)
-    assert state.n == 4000 and state.step > 0 and not position.get("preparation")
+    assert state["x"].shape == (4000, 3) and state["step"] > 0
+    assert not position.get("preparation")
     assert (tmp_path / "run.h5.part").exists() and not out.exists()
 
 

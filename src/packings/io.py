@@ -284,24 +284,6 @@ def read_frame(path: str | Path, k: int = -1) -> dict:
     return out
 
 
-def state_from_frame(path: str | Path, k: int = -1):
-    """A restartable engine State from frame k of a run file."""
-    from packings.dem.engine import State
-
-    fr = read_frame(path, k)
-    con = fr["contacts"]
-    return State(
-        x=np.ascontiguousarray(fr["x"]), v=np.ascontiguousarray(fr["v"]), d=fr["d"],
-        box=fr["L"], box0=fr["L0"], w=np.ascontiguousarray(fr["omega"]), strain=fr["strain"],
-        t=fr["t"], step=int(fr["step"]), force=np.ascontiguousarray(fr["force"]),
-        torque=np.ascontiguousarray(fr["torque"]),
-        virial=None if fr["virial"] is None else np.ascontiguousarray(fr["virial"]),
-        pairs=con[["i", "j"]].to_numpy(dtype=np.int64),
-        springs=con[["sx", "sy", "sz"]].to_numpy(dtype=np.float64),
-        sliding=con["sliding"].to_numpy(dtype=bool),
-    ), fr["effects"]
-
-
 def write_extxyz(frame: dict, path: str | Path) -> None:
     """Write a frame as extended XYZ (OVITO, ParaView): positions, diameter, radius,
     velocities, angular velocities and the number of contacts per particle."""
@@ -359,18 +341,16 @@ def write_checkpoint(path: str | Path, frame: dict, d: np.ndarray, position: dic
 
 
 def read_checkpoint(path: str | Path):
-    """(State, position, counters, digest) of a checkpoint file."""
-    from packings.dem.engine import State
-
+    """(state, position, counters, digest) of a checkpoint file; `state` is a dict of plain
+    arrays and scalars (x, v, omega, force, torque, virial, pairs, spring, sliding, d; t, strain,
+    L, L0, step), from which the engine builds its State."""
     with h5py.File(path, "r") as f:
-        a = {name: f[name][()] for name in _STATE_ARRAYS}
+        state = {name: f[name][()] for name in _STATE_ARRAYS}
         attrs = dict(f.attrs)
-        d = f["d"][()]
-    state = State(x=a["x"], v=a["v"], d=d, box=float(attrs["L"]), box0=float(attrs["L0"]),
-                  w=a["omega"], strain=float(attrs["strain"]), t=float(attrs["t"]),
-                  step=int(attrs["step"]), force=a["force"], torque=a["torque"],
-                  virial=a["virial"], pairs=a["pairs"], springs=a["spring"],
-                  sliding=a["sliding"].astype(bool))
+        state["d"] = f["d"][()]
+    state["sliding"] = state["sliding"].astype(bool)
+    for name in _STATE_SCALARS:
+        state[name] = int(attrs[name]) if name == "step" else float(attrs[name])
     position = {k[len("position_"):]: int(v) for k, v in attrs.items()
                 if k.startswith("position_")}
     counters = {k[len("counter_"):]: int(v) for k, v in attrs.items()

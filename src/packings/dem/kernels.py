@@ -14,13 +14,13 @@ rebuilt.
 Predicted contact test: a list row is stored as the pairs apart at the list build, then the
 contacts (`packings.dem.neighbors.partition_rows`), each part sorted by partner. The row loop's
 one data-dependent branch, contact or not, then sees a run of misses and a run of hits instead of
-a random pattern, and is predicted (session 6, one thread: N = 4096 161 -> 153 ns per
-particle-step, N = 1000 unchanged). A contact made since the build lies in the first part and is
+a random pattern, and is predicted (one thread: N = 4096 153 ns per particle-step against
+161 with one part, N = 1000 the same). A contact made since the build lies in the first part and is
 met before any contact is summed; that row is then summed in canonical order through `canon`.
-Below `engine.SPLIT_ROWS_MIN_PARTICLES` the rows stay one sorted part and the plain kernel is
+Below `plan.SPLIT_ROWS_MIN_PARTICLES` the rows stay one sorted part and the plain kernel is
 compiled instead (`split_rows=False`): no second exit, no canonical path, and no `csplit` and
 `canon` arguments. Those two unused arguments alone made the N = 1000 default loading 5 %
-slower (session 7: 76.2-77.7 s against 72.8-73.6 s with them removed, same kernel otherwise).
+slower (76.2-77.7 s against 72.8-73.6 s without them, same kernel otherwise).
 
 Locality: within one compiled `advance` call of N >= 16384 particles, a step is a single sweep
 over blocks of rows: the pair forces of a block, then, for each of its particles that nothing
@@ -30,9 +30,9 @@ of the rows is the canonical order), the others' are gathered from stored pair f
 sweep works on one 128-byte record per particle (position, radius, velocity, spin, force,
 torque) and prefetches the record of the partner 32 list entries ahead: along a space-filling
 curve a few per cent of the partners lie far away in memory, more of them the larger N, and
-each such fetch used to stall the pair loop for a full memory latency. Measured with
-benchmarks/bench_dem.py --scaling (session 4, one thread): N = 262144 217 -> 165-170 ns per
-particle-step, N = 884736 -> 166-171 ns. The per-particle arithmetic is exactly that of the
+without the prefetch each such fetch stalls the pair loop for a full memory latency
+(benchmarks/bench_dem.py --scaling, one thread, N = 262144: 165-170 ns per particle-step with
+records and prefetch, 217 without). The per-particle arithmetic is exactly that of the
 separate passes, so the bits are the same.
 """
 
@@ -128,8 +128,8 @@ RECORD_FIELDS = {"x": 0, "rad": 3, "v": 4, "w": 7, "force": 10, "torque": 13}
 PREFETCH_AHEAD = 32
 # reverse-index entries between the prefetch of a stored pair force and its gather. With two
 # threads the partner data of the particles near the other thread's half were last written by
-# the other core; asking for them early overlaps those cross-core transfers (session 5, N = 4096,
-# 2 threads: 92-97 -> 86-90 ns per particle-step with both prefetches; 1 thread unchanged)
+# the other core; asking for them early overlaps those cross-core transfers (N = 4096, 2 threads:
+# 86-90 ns per particle-step with both prefetches, 92-97 without; 1 thread the same)
 GATHER_AHEAD = 16
 _RECORD_VEC = re.compile(r"\b(x|v|w|force|torque)\[([ij]), ([0-2])\]")
 _RECORD_RAD = re.compile(r"\brad\[([ij])\]")
@@ -168,13 +168,28 @@ def _emit(lines: list[str], code: tuple[str, ...], indent: int) -> None:
     lines.extend(pad + c for c in code)
 
 
-def generate_source(chosen: dict[str, str], parallel: bool = True,
-                    split_rows: bool = True) -> tuple[str, tuple[str, ...]]:
-    """Python source of the kernels for the effect choice `chosen` (slot -> model).
+@dataclass(frozen=True)
+class _Spec:
+    """What the generated text depends on: the effect choice, the loop kind, the row layout,
+    and what follows from the effects (state they need, scene parameters, hook code)."""
 
-    split_rows: the row loop expects [apart | touching] rows (`nbr.partition_rows`) and leaves
-    a row with a contact made since the build for the canonical path; False emits the plain
-    loop over rows sorted by partner. The arguments are the same either way."""
+    chosen: dict
+    parallel: bool
+    split_rows: bool
+    rotation: bool
+    history: bool
+    tangential: bool
+    params: tuple
+    funcs: tuple
+    by_hook: dict
+    unpack: tuple
+    prange: str
+    opts: str
+    unit_opts: str
+    pair_opts: str
+
+
+def _spec(chosen: dict[str, str], parallel: bool, split_rows: bool) -> _Spec:
     effects = fx.resolve(chosen)
     need = fx.needs(effects)
     rotation = "rotation" in need
@@ -191,7 +206,24 @@ def generate_source(chosen: dict[str, str], parallel: bool = True,
         by_hook.setdefault(eff.hook, []).extend(eff.code)
     unpack = [f"P_{p} = prm[{k}]" for k, p in enumerate(params)]
     prange = "nb.prange" if parallel else "range"
+    # The pair kernel may fuse multiply-adds (FMA contraction only: no reassociation, no
+    # finite-math assumptions; about 10 % faster). Its loops are not vectorised, so every pair
+    # runs the same instructions for any thread count. The per-particle loops stay uncontracted:
+    # there a vectorised body and its scalar remainder could fuse differently, and which
+    # particles fall into the remainder depends on the thread count (measured: 1 and 2 threads
+    # then differ in the last bits).
+    return _Spec(
+        chosen=dict(chosen), parallel=parallel, split_rows=split_rows, rotation=rotation,
+        history=history, tangential=tangential, params=tuple(params), funcs=tuple(funcs),
+        by_hook=by_hook, unpack=tuple(unpack), prange=prange,
+        opts=f"parallel={parallel}, cache=True, error_model='numpy', nogil=True",
+        unit_opts="cache=True, error_model='numpy', nogil=True, inline='always'",
+        pair_opts="cache=True, error_model='numpy', nogil=True, fastmath={'contract'}")
 
+
+def _header(g: _Spec) -> list[str]:
+    chosen, split_rows, funcs = g.chosen, g.split_rows, g.funcs
+    rotation, history = g.rotation, g.history
     L: list[str] = []
     L.append(f"# generated by packings.dem.kernels (API {KERNEL_API_VERSION}); do not edit")
     L.append("# effects: " + ", ".join(f"{s}={m}" for s, m in chosen.items()))
@@ -213,217 +245,228 @@ def generate_source(chosen: dict[str, str], parallel: bool = True,
     L.append(f"PREFETCH_AHEAD = {PREFETCH_AHEAD}")
     L.append(f"GATHER_AHEAD = {GATHER_AHEAD}")
     L.append("")
-    # The pair kernel may fuse multiply-adds (FMA contraction only: no reassociation, no
-    # finite-math assumptions; about 10 % faster). Its loops are not vectorised, so every pair
-    # runs the same instructions for any thread count. The per-particle loops stay uncontracted:
-    # there a vectorised body and its scalar remainder could fuse differently, and which
-    # particles fall into the remainder depends on the thread count (measured: 1 and 2 threads
-    # then differ in the last bits).
-    opts = f"parallel={parallel}, cache=True, error_model='numpy', nogil=True"
-    unit_opts = "cache=True, error_model='numpy', nogil=True, inline='always'"
-    pair_opts = "cache=True, error_model='numpy', nogil=True, fastmath={'contract'}"
+    return L
 
-    # ---- bodies shared by the separate passes and the fused sweep ------------------------------
-    # One text per body, emitted twice: the separate passes (loops over all rows / particles) and
-    # the units the sweep calls (a row range / one particle) run identical arithmetic.
-    def bodies(scatter: bool) -> tuple[list[str], list[str]]:
-        """Row (R) and finish (F) text; with `scatter`, the reverse sums of `scat` targets
-        are scattered into their force slots by the rows (the fused sweep)."""
-        R: list[str] = []  # one row of the half list: i's pairs, with the owner's sums
-        R.append("i = np.uint64(i0); i3 = i * U3")
-        R.append("xi0 = x[i, 0]; xi1 = x[i, 1]; xi2 = x[i, 2]")
-        R.append("vi0 = v[i, 0]; vi1 = v[i, 1]; vi2 = v[i, 2]")
-        if rotation:
-            R.append("wi0 = w[i, 0]; wi1 = w[i, 1]; wi2 = w[i, 2]")
-            R.append("tx = 0.0; ty = 0.0; tz = 0.0")
-        R.append("ri = rad[i]")
-        R.append("fx = 0.0; fy = 0.0; fz = 0.0; vs = 0.0")
-        body: list[str] = []
-        B = body.append
-        B("k = np.uint64(k0); k3 = k * U3")
-        B("j = np.uint64(nj[k]); j3 = j * U3")
-        B("dx = xi0 - x[j, 0]")
-        B("dy = xi1 - x[j, 1]")
-        B("dz = xi2 - x[j, 2]")
-        # minimal image by selects (|dx| < box as positions are wrapped every step): no floor call
-        for c in "xyz":
-            B(f"d{c} = d{c} - box if d{c} >= half_box else (d{c} + box if d{c} < -half_box else d{c})")
-        B("r2 = dx * dx + dy * dy + dz * dz")
-        B("rs = ri + rad[j]")
-        # j's reverse sum is either scattered into force[j] here (scat[j]: j and all its reverse
-        # partners belong to this thread, and force[j] was cleared) or gathered from the stored
-        # pair force when j is finished
-        # (the separate passes store every pair and gather: scatter=False emits no test)
-        keep = ""
-        if scatter:
-            B("scatter = scat[j]")
-            B("keep = store or not scatter")
-            keep = "    "
-        B("if r2 >= rs * rs:")
-        if scatter:
-            B("    if keep:")
-        B(keep + "    fpair[k, 0] = 0.0; fpair[k, 1] = 0.0; fpair[k, 2] = 0.0")
-        if rotation:
-            B(keep + "    tpj[k, 0] = 0.0; tpj[k, 1] = 0.0; tpj[k, 2] = 0.0")
-        if history:
-            B("    hist[k, 0] = 0.0; hist[k, 1] = 0.0; hist[k, 2] = 0.0")
-            B("    slide[k] = False")
-        B("    continue")
-        test_end = len(body)
-        B("# from here on no data-dependent branches (selects instead): whether a contact slides")
-        B("# or needs its spring turned is unpredictable from one pair to the next")
-        B("r = math.sqrt(r2)")
-        B("inv_r = 1.0 / (r if r > 0.0 else 1.0)")
-        B("# coincident centres: any direction is a normal; x, by rule")
-        B("nx = dx * inv_r if r > 0.0 else 1.0")
-        B("ny = dy * inv_r; nz = dz * inv_r")
-        B("delta = rs - r")
-        B("# relative velocity: non-affine part plus the affine -erate * (x_i - x_j)")
-        B("vrx = vi0 - v[j, 0] - erate * dx")
-        B("vry = vi1 - v[j, 1] - erate * dy")
-        B("vrz = vi2 - v[j, 2] - erate * dz")
-        if rotation:
-            B("ai = ri - 0.5 * delta")
-            B("aj = rad[j] - 0.5 * delta")
-            B("ox = ai * wi0 + aj * w[j, 0]")
-            B("oy = ai * wi1 + aj * w[j, 1]")
-            B("oz = ai * wi2 + aj * w[j, 2]")
-            B("vrx -= oy * nz - oz * ny")
-            B("vry -= oz * nx - ox * nz")
-            B("vrz -= ox * ny - oy * nx")
-        B("vn = vrx * nx + vry * ny + vrz * nz")
-        B("delta_dot = -vn")
-        B("fn = 0.0")
-        body.extend(by_hook.get("pair_normal", []))
-        if tangential:
-            B("vtx = vrx - vn * nx; vty = vry - vn * ny; vtz = vrz - vn * nz")
-            B("sx = hist[k, 0]; sy = hist[k, 1]; sz = hist[k, 2]")
-            B("# keep the stored spring in the current tangent plane with its length kept;")
-            B("# a zero spring (new contact) stays zero")
-            B("sn = sx * nx + sy * ny + sz * nz")
-            B("s2 = sx * sx + sy * sy + sz * sz")
-            B("px = sx - sn * nx; py = sy - sn * ny; pz = sz - sn * nz")
-            B("p2 = px * px + py * py + pz * pz")
-            B("sc = math.sqrt(s2 / (p2 if p2 > 0.0 else 1.0))")
-            B("sc = sc if p2 > 0.0 else 0.0")
-            B("# advance the spring to this step (like x_{n+1} = x_n + v_{n+1/2} dt),")
-            B("# so the elastic tangential force is second order as the normal one")
-            B("nsx = px * sc + vtx * dt; nsy = py * sc + vty * dt; nsz = pz * sc + vtz * dt")
-            B("ftx = 0.0; fty = 0.0; ftz = 0.0")
-            B("fdx = 0.0; fdy = 0.0; fdz = 0.0")
-            body.extend(by_hook.get("pair_tangential", []))
-            B("sliding = False")
-            body.extend(by_hook.get("pair_limit", []))
-            B("hist[k, 0] = nsx; hist[k, 1] = nsy; hist[k, 2] = nsz")
-            B("slide[k] = sliding")
-            B("gx = fn * nx + ftx; gy = fn * ny + fty; gz = fn * nz + ftz")
-        else:
-            B("gx = fn * nx; gy = fn * ny; gz = fn * nz")
-        B("fx += gx; fy += gy; fz += gz")
-        B("vs += fn * r")
+
+# ---- bodies shared by the separate passes and the fused sweep ----------------------------------
+# One text per body, emitted twice: the separate passes (loops over all rows / particles) and the
+# units the sweep calls (a row range / one particle) run identical arithmetic. With `scatter`
+# (the fused sweep) the reverse sums of `scat` targets are scattered into their force slots by
+# the rows.
+
+def _pair_body(g: _Spec, scatter: bool) -> tuple[list[str], int]:
+    """The body of the loop over one row's pairs, and where its contact test ends."""
+    rotation, history, tangential = g.rotation, g.history, g.tangential
+    by_hook = g.by_hook
+    body: list[str] = []
+    B = body.append
+    B("k = np.uint64(k0); k3 = k * U3")
+    B("j = np.uint64(nj[k]); j3 = j * U3")
+    B("dx = xi0 - x[j, 0]")
+    B("dy = xi1 - x[j, 1]")
+    B("dz = xi2 - x[j, 2]")
+    # minimal image by selects (|dx| < box as positions are wrapped every step): no floor call
+    for c in "xyz":
+        B(f"d{c} = d{c} - box if d{c} >= half_box else (d{c} + box if d{c} < -half_box else d{c})")
+    B("r2 = dx * dx + dy * dy + dz * dz")
+    B("rs = ri + rad[j]")
+    # j's reverse sum is either scattered into force[j] here (scat[j]: j and all its reverse
+    # partners belong to this thread, and force[j] was cleared) or gathered from the stored
+    # pair force when j is finished
+    # (the separate passes store every pair and gather: scatter=False emits no test)
+    keep = ""
+    if scatter:
+        B("scatter = scat[j]")
+        B("keep = store or not scatter")
+        keep = "    "
+    B("if r2 >= rs * rs:")
+    if scatter:
+        B("    if keep:")
+    B(keep + "    fpair[k, 0] = 0.0; fpair[k, 1] = 0.0; fpair[k, 2] = 0.0")
+    if rotation:
+        B(keep + "    tpj[k, 0] = 0.0; tpj[k, 1] = 0.0; tpj[k, 2] = 0.0")
+    if history:
+        B("    hist[k, 0] = 0.0; hist[k, 1] = 0.0; hist[k, 2] = 0.0")
+        B("    slide[k] = False")
+    B("    continue")
+    test_end = len(body)
+    B("# from here on no data-dependent branches (selects instead): whether a contact slides")
+    B("# or needs its spring turned is unpredictable from one pair to the next")
+    B("r = math.sqrt(r2)")
+    B("inv_r = 1.0 / (r if r > 0.0 else 1.0)")
+    B("# coincident centres: any direction is a normal; x, by rule")
+    B("nx = dx * inv_r if r > 0.0 else 1.0")
+    B("ny = dy * inv_r; nz = dz * inv_r")
+    B("delta = rs - r")
+    B("# relative velocity: non-affine part plus the affine -erate * (x_i - x_j)")
+    B("vrx = vi0 - v[j, 0] - erate * dx")
+    B("vry = vi1 - v[j, 1] - erate * dy")
+    B("vrz = vi2 - v[j, 2] - erate * dz")
+    if rotation:
+        B("ai = ri - 0.5 * delta")
+        B("aj = rad[j] - 0.5 * delta")
+        B("ox = ai * wi0 + aj * w[j, 0]")
+        B("oy = ai * wi1 + aj * w[j, 1]")
+        B("oz = ai * wi2 + aj * w[j, 2]")
+        B("vrx -= oy * nz - oz * ny")
+        B("vry -= oz * nx - ox * nz")
+        B("vrz -= ox * ny - oy * nx")
+    B("vn = vrx * nx + vry * ny + vrz * nz")
+    B("delta_dot = -vn")
+    B("fn = 0.0")
+    body.extend(by_hook.get("pair_normal", []))
+    if tangential:
+        B("vtx = vrx - vn * nx; vty = vry - vn * ny; vtz = vrz - vn * nz")
+        B("sx = hist[k, 0]; sy = hist[k, 1]; sz = hist[k, 2]")
+        B("# keep the stored spring in the current tangent plane with its length kept;")
+        B("# a zero spring (new contact) stays zero")
+        B("sn = sx * nx + sy * ny + sz * nz")
+        B("s2 = sx * sx + sy * sy + sz * sz")
+        B("px = sx - sn * nx; py = sy - sn * ny; pz = sz - sn * nz")
+        B("p2 = px * px + py * py + pz * pz")
+        B("sc = math.sqrt(s2 / (p2 if p2 > 0.0 else 1.0))")
+        B("sc = sc if p2 > 0.0 else 0.0")
+        B("# advance the spring to this step (like x_{n+1} = x_n + v_{n+1/2} dt),")
+        B("# so the elastic tangential force is second order as the normal one")
+        B("nsx = px * sc + vtx * dt; nsy = py * sc + vty * dt; nsz = pz * sc + vtz * dt")
+        B("ftx = 0.0; fty = 0.0; ftz = 0.0")
+        B("fdx = 0.0; fdy = 0.0; fdz = 0.0")
+        body.extend(by_hook.get("pair_tangential", []))
+        B("sliding = False")
+        body.extend(by_hook.get("pair_limit", []))
+        B("hist[k, 0] = nsx; hist[k, 1] = nsy; hist[k, 2] = nsz")
+        B("slide[k] = sliding")
+        B("gx = fn * nx + ftx; gy = fn * ny + fty; gz = fn * nz + ftz")
+    else:
+        B("gx = fn * nx; gy = fn * ny; gz = fn * nz")
+    B("fx += gx; fy += gy; fz += gz")
+    B("vs += fn * r")
+    if rotation and tangential:
+        B("cx = ny * ftz - nz * fty")
+        B("cy = nz * ftx - nx * ftz")
+        B("cz = nx * fty - ny * ftx")
+        B("tx -= ai * cx; ty -= ai * cy; tz -= ai * cz")
+        B("ujx = -aj * cx; ujy = -aj * cy; ujz = -aj * cz")
+    if scatter:
+        B("if scatter:")
+        B("    force[j, 0] -= gx; force[j, 1] -= gy; force[j, 2] -= gz")
         if rotation and tangential:
-            B("cx = ny * ftz - nz * fty")
-            B("cy = nz * ftx - nx * ftz")
-            B("cz = nx * fty - ny * ftx")
-            B("tx -= ai * cx; ty -= ai * cy; tz -= ai * cz")
-            B("ujx = -aj * cx; ujy = -aj * cy; ujz = -aj * cz")
-        if scatter:
-            B("if scatter:")
-            B("    force[j, 0] -= gx; force[j, 1] -= gy; force[j, 2] -= gz")
-            if rotation and tangential:
-                B("    torque[j, 0] += ujx; torque[j, 1] += ujy; torque[j, 2] += ujz")
-            B("if keep:")
-        B(keep + "fpair[k, 0] = gx; fpair[k, 1] = gy; fpair[k, 2] = gz")
-        if rotation:
-            if tangential:
-                B(keep + "tpj[k, 0] = ujx; tpj[k, 1] = ujy; tpj[k, 2] = ujz")
-            else:
-                B(keep + "tpj[k, 0] = 0.0; tpj[k, 1] = 0.0; tpj[k, 2] = 0.0")
-        # The row's first part holds the pairs apart when the list was built, the second the
-        # contacts, each sorted by j: the contact test sees a run of misses then a run of hits,
-        # and is predicted. While no pair of the first part touches, the contacts met are those
-        # of the second part in increasing j, the canonical order. One that touches is met
-        # before any contact is summed (the first part comes first): the row is then summed
-        # in canonical order (canon) instead. Either way the same operations in the same order.
-        # Plain rows (split_rows False) are one part in canonical order: just the loop.
-        if split_rows:
-            R.append("cs = csplit[i0]")
-            R.append("fresh = False")
-        R.append("for k0 in range(nstart[i0], nstart[i0 + 1]):")
-        R.append("    #PREFETCH")
-        _emit(R, tuple(body[:test_end]), 4)
-        if split_rows:
-            R.append("    if k0 < cs:  # a contact made since the list was built")
-            R.append("        fresh = True")
-            R.append("        break")
-        _emit(R, tuple(body[test_end:]), 4)
-        if split_rows:
-            R.append("if fresh:")
-            R.append("    for kk in range(nstart[i0], nstart[i0 + 1]):")
-            R.append("        k0 = np.int64(canon[kk])")
-            _emit(R, tuple(body), 8)
-        # scattered: the reverse sum so far (complete: all reverse partners come earlier), plus
-        # the own row; gathered later: the own row alone
-        own = ""
-        if scatter:
-            R.append("if scat[i]:")
-            R.append("    force[i, 0] += fx; force[i, 1] += fy; force[i, 2] += fz")
-            if rotation:
-                R.append("    torque[i, 0] += tx; torque[i, 1] += ty; torque[i, 2] += tz")
-            R.append("else:")
-            own = "    "
-        R.append(own + "force[i, 0] = fx; force[i, 1] = fy; force[i, 2] = fz")
-        if rotation:
-            R.append(own + "torque[i, 0] = tx; torque[i, 1] = ty; torque[i, 2] = tz")
-        if scatter:
-            R.append("if store:  # the virial is read only after a stored step")
-        R.append(own + "virp[i] = vs")
-        F: list[str] = []  # one particle: reverse sums, body effects, second half kick
-        F.append("i = np.uint64(i0); i3 = i * U3")
-        # the reverse sum, in owner order whether scattered or gathered (the same operations), then
-        # the particle's own row sum
-        gather: list[str] = ["fx = 0.0; fy = 0.0; fz = 0.0"]
-        if rotation:
-            gather.append("tx = 0.0; ty = 0.0; tz = 0.0")
-        gather.append("q_last = rk.shape[0] - 1")
-        gather.append("for q in range(rstart[i0], rstart[i0 + 1]):")
-        gather.append("    qp = q + GATHER_AHEAD")
-        gather.append("    qp = qp if qp < q_last else q_last")
-        gather.append("    kp = np.uint64(rk[qp]) * U3")
-        gather.append("    prefetch(fpairf, kp)" + ("; prefetch(tpjf, kp)" if rotation else ""))
-        gather.append("    k = np.uint64(rk[np.uint64(q)]); k3 = k * U3")
-        gather.append("    fx -= fpair[k, 0]; fy -= fpair[k, 1]; fz -= fpair[k, 2]")
-        if rotation:
-            gather.append("    tx += tpj[k, 0]; ty += tpj[k, 1]; tz += tpj[k, 2]")
-        gather.append("fx += force[i, 0]; fy += force[i, 1]; fz += force[i, 2]")
-        if rotation:
-            gather.append("tx += torque[i, 0]; ty += torque[i, 1]; tz += torque[i, 2]")
-        if scatter:
-            F.append("if scat[i]:")
-            F.append("    fx = force[i, 0]; fy = force[i, 1]; fz = force[i, 2]")
-            if rotation:
-                F.append("    tx = torque[i, 0]; ty = torque[i, 1]; tz = torque[i, 2]")
-            F.append("else:")
-            _emit(F, tuple(gather), 4)
+            B("    torque[j, 0] += ujx; torque[j, 1] += ujy; torque[j, 2] += ujz")
+        B("if keep:")
+    B(keep + "fpair[k, 0] = gx; fpair[k, 1] = gy; fpair[k, 2] = gz")
+    if rotation:
+        if tangential:
+            B(keep + "tpj[k, 0] = ujx; tpj[k, 1] = ujy; tpj[k, 2] = ujz")
         else:
-            F.extend(gather)
-        F.append("vx = v[i, 0]; vy = v[i, 1]; vz = v[i, 2]")
-        _emit(F, tuple(by_hook.get("particle_force", [])), 0)
-        F.append("force[i, 0] = fx; force[i, 1] = fy; force[i, 2] = fz")
-        F.append("c = half_dt * inv_m[i]")
-        F.append("v[i, 0] = vx + c * fx; v[i, 1] = vy + c * fy; v[i, 2] = vz + c * fz")
+            B(keep + "tpj[k, 0] = 0.0; tpj[k, 1] = 0.0; tpj[k, 2] = 0.0")
+    return body, test_end
+
+
+def _pair_row(g: _Spec, scatter: bool) -> list[str]:
+    """One row of the half list: i's pairs, with the owner's sums."""
+    rotation, split_rows = g.rotation, g.split_rows
+    body, test_end = _pair_body(g, scatter)
+    R: list[str] = []  # one row of the half list: i's pairs, with the owner's sums
+    R.append("i = np.uint64(i0); i3 = i * U3")
+    R.append("xi0 = x[i, 0]; xi1 = x[i, 1]; xi2 = x[i, 2]")
+    R.append("vi0 = v[i, 0]; vi1 = v[i, 1]; vi2 = v[i, 2]")
+    if rotation:
+        R.append("wi0 = w[i, 0]; wi1 = w[i, 1]; wi2 = w[i, 2]")
+        R.append("tx = 0.0; ty = 0.0; tz = 0.0")
+    R.append("ri = rad[i]")
+    R.append("fx = 0.0; fy = 0.0; fz = 0.0; vs = 0.0")
+    # The row's first part holds the pairs apart when the list was built, the second the
+    # contacts, each sorted by j: the contact test sees a run of misses then a run of hits,
+    # and is predicted. While no pair of the first part touches, the contacts met are those
+    # of the second part in increasing j, the canonical order. One that touches is met
+    # before any contact is summed (the first part comes first): the row is then summed
+    # in canonical order (canon) instead. Either way the same operations in the same order.
+    # Plain rows (split_rows False) are one part in canonical order: just the loop.
+    if split_rows:
+        R.append("cs = csplit[i0]")
+        R.append("fresh = False")
+    R.append("for k0 in range(nstart[i0], nstart[i0 + 1]):")
+    R.append("    #PREFETCH")
+    _emit(R, tuple(body[:test_end]), 4)
+    if split_rows:
+        R.append("    if k0 < cs:  # a contact made since the list was built")
+        R.append("        fresh = True")
+        R.append("        break")
+    _emit(R, tuple(body[test_end:]), 4)
+    if split_rows:
+        R.append("if fresh:")
+        R.append("    for kk in range(nstart[i0], nstart[i0 + 1]):")
+        R.append("        k0 = np.int64(canon[kk])")
+        _emit(R, tuple(body), 8)
+    # scattered: the reverse sum so far (complete: all reverse partners come earlier), plus
+    # the own row; gathered later: the own row alone
+    own = ""
+    if scatter:
+        R.append("if scat[i]:")
+        R.append("    force[i, 0] += fx; force[i, 1] += fy; force[i, 2] += fz")
         if rotation:
-            F.append("wx = w[i, 0]; wy = w[i, 1]; wz = w[i, 2]")
-            F.append("radius = rad[i]")
-            _emit(F, tuple(by_hook.get("particle_torque", [])), 0)
-            F.append("torque[i, 0] = tx; torque[i, 1] = ty; torque[i, 2] = tz")
-            F.append("c = half_dt * inv_i[i]")
-            F.append("w[i, 0] = wx + c * tx; w[i, 1] = wy + c * ty; w[i, 2] = wz + c * tz")
-        return R, F
+            R.append("    torque[i, 0] += tx; torque[i, 1] += ty; torque[i, 2] += tz")
+        R.append("else:")
+        own = "    "
+    R.append(own + "force[i, 0] = fx; force[i, 1] = fy; force[i, 2] = fz")
+    if rotation:
+        R.append(own + "torque[i, 0] = tx; torque[i, 1] = ty; torque[i, 2] = tz")
+    if scatter:
+        R.append("if store:  # the virial is read only after a stored step")
+    R.append(own + "virp[i] = vs")
+    return R
 
-    R, F = bodies(False)
-    RS, FS = bodies(True)
 
+def _finish(g: _Spec, scatter: bool) -> list[str]:
+    """One particle: reverse sums, body effects, second half kick."""
+    rotation, by_hook = g.rotation, g.by_hook
+    F: list[str] = []  # one particle: reverse sums, body effects, second half kick
+    F.append("i = np.uint64(i0); i3 = i * U3")
+    # the reverse sum, in owner order whether scattered or gathered (the same operations), then
+    # the particle's own row sum
+    gather: list[str] = ["fx = 0.0; fy = 0.0; fz = 0.0"]
+    if rotation:
+        gather.append("tx = 0.0; ty = 0.0; tz = 0.0")
+    gather.append("q_last = rk.shape[0] - 1")
+    gather.append("for q in range(rstart[i0], rstart[i0 + 1]):")
+    gather.append("    qp = q + GATHER_AHEAD")
+    gather.append("    qp = qp if qp < q_last else q_last")
+    gather.append("    kp = np.uint64(rk[qp]) * U3")
+    gather.append("    prefetch(fpairf, kp)" + ("; prefetch(tpjf, kp)" if rotation else ""))
+    gather.append("    k = np.uint64(rk[np.uint64(q)]); k3 = k * U3")
+    gather.append("    fx -= fpair[k, 0]; fy -= fpair[k, 1]; fz -= fpair[k, 2]")
+    if rotation:
+        gather.append("    tx += tpj[k, 0]; ty += tpj[k, 1]; tz += tpj[k, 2]")
+    gather.append("fx += force[i, 0]; fy += force[i, 1]; fz += force[i, 2]")
+    if rotation:
+        gather.append("tx += torque[i, 0]; ty += torque[i, 1]; tz += torque[i, 2]")
+    if scatter:
+        F.append("if scat[i]:")
+        F.append("    fx = force[i, 0]; fy = force[i, 1]; fz = force[i, 2]")
+        if rotation:
+            F.append("    tx = torque[i, 0]; ty = torque[i, 1]; tz = torque[i, 2]")
+        F.append("else:")
+        _emit(F, tuple(gather), 4)
+    else:
+        F.extend(gather)
+    F.append("vx = v[i, 0]; vy = v[i, 1]; vz = v[i, 2]")
+    _emit(F, tuple(by_hook.get("particle_force", [])), 0)
+    F.append("force[i, 0] = fx; force[i, 1] = fy; force[i, 2] = fz")
+    F.append("c = half_dt * inv_m[i]")
+    F.append("v[i, 0] = vx + c * fx; v[i, 1] = vy + c * fy; v[i, 2] = vz + c * fz")
+    if rotation:
+        F.append("wx = w[i, 0]; wy = w[i, 1]; wz = w[i, 2]")
+        F.append("radius = rad[i]")
+        _emit(F, tuple(by_hook.get("particle_torque", [])), 0)
+        F.append("torque[i, 0] = tx; torque[i, 1] = ty; torque[i, 2] = tz")
+        F.append("c = half_dt * inv_i[i]")
+        F.append("w[i, 0] = wx + c * tx; w[i, 1] = wy + c * ty; w[i, 2] = wz + c * tz")
+    return F
+
+
+def _kick(g: _Spec) -> list[str]:
+    """One particle: first half kick, drift, remap, wrap, drift since the list build."""
+    rotation = g.rotation
     K: list[str] = []  # one particle: first half kick, drift, remap, wrap, drift since list build
     K.append("i = np.uint64(i0); i3 = i * U3")
     K.append("c = half_dt * inv_m[i]")
@@ -447,32 +490,13 @@ def generate_source(chosen: dict[str, str], parallel: bool = True,
         K.append("w[i, 0] += c * torque[i, 0]")
         K.append("w[i, 1] += c * torque[i, 1]")
         K.append("w[i, 2] += c * torque[i, 2]")
-    RP = [_flat_indexing(_record_indexing(line)) for line in RS]
-    # ask for the record of the partner PREFETCH_AHEAD entries on (rows are consecutive in k)
-    ahead = [
-        "kp = k0 + PREFETCH_AHEAD",
-        "kp = kp if kp < k_last else k_last",
-        f"jp = np.uint64(nj[kp]) * U{RECORD}",
-        "prefetch(P, jp); prefetch(P, jp + U8)",
-    ]
-    if history:  # the spring stream too: hardware prefetch stops at page ends (-3 %)
-        ahead.append("prefetch(histf, np.uint64(kp) * U3)")
-    RP = _place_prefetch(RP, ahead)
-    FP = [_flat_indexing(_record_indexing(line)) for line in FS]
-    KP = [_flat_indexing(_record_indexing(line)) for line in K]
-    R = [_flat_indexing(line) for line in R]
-    # the separate pair pass asks for the partner's position, velocity (and spin) as far ahead
-    R = _place_prefetch(R, [
-        "kp = k0 + PREFETCH_AHEAD",
-        "kp = kp if kp < k_last else k_last",
-        "jp = np.uint64(nj[kp]) * U3",
-        "prefetch(xf, jp); prefetch(vf, jp)" + ("; prefetch(wf, jp)" if rotation else ""),
-    ])
-    F = [_flat_indexing(line) for line in F]
-    K = [_flat_indexing(line) for line in K]
-    pair_views = _flat_views("x", "v", "w", "hist", "fpair", "tpj", "force", "torque")
+    return K
 
-    # ---- separate passes ----------------------------------------------------------------------
+
+def _separate_passes(g: _Spec, R: list[str], F: list[str], K: list[str],
+                     pair_views: str) -> list[str]:
+    opts, prange, unpack = g.opts, g.prange, g.unpack
+    L: list[str] = []
     L.append(f"@nb.njit({opts}, fastmath={{'contract'}})")
     L.append(
         "def pair_forces(x, v, w, rad, box, erate, dt, blocks, nstart, nj, csplit, canon, hist, "
@@ -521,7 +545,14 @@ def generate_source(chosen: dict[str, str], parallel: bool = True,
     L.append("        bmax[b] = worst")
     L.append("")
 
-    # ---- units of the fused sweep (on the record array P) --------------------------------------
+    return L
+
+
+def _sweep_units(g: _Spec, RP: list[str], FP: list[str], KP: list[str]) -> list[str]:
+    """The units of the fused sweep, on the record array P."""
+    opts, prange, unpack = g.opts, g.prange, g.unpack
+    rotation, unit_opts, pair_opts = g.rotation, g.unit_opts, g.pair_opts
+    L: list[str] = []
     L.append(f"@nb.njit({pair_opts})")
     L.append(
         "def pair_rows(lo, hi, P, box, erate, dt, nstart, nj, csplit, canon, hist, slide, fpair, "
@@ -568,7 +599,13 @@ def generate_source(chosen: dict[str, str], parallel: bool = True,
     L.append("        if ready[i]:")
     L.append("            clear_one(i, P)")
     L.append("")
-    # record <-> arrays, once per compiled call
+    return L
+
+
+def _records(g: _Spec) -> list[str]:
+    """Record <-> arrays, once per compiled call."""
+    opts, prange, rotation = g.opts, g.prange, g.rotation
+    L: list[str] = []
     fields = ["x", "v"] + (["w", "torque"] if rotation else []) + ["force"]
     L.append(f"@nb.njit({opts})")
     L.append("def pack(P, x, v, w, rad, force, torque):")
@@ -587,6 +624,13 @@ def generate_source(chosen: dict[str, str], parallel: bool = True,
         for c in range(3):
             L.append(f"        {name}[i0, {c}] = P[iR + U{RECORD_FIELDS[name] + c}]")
     L.append("")
+    return L
+
+
+def _schedule(g: _Spec) -> list[str]:
+    """The fixed schedule: the sweep, many steps in compiled code, the pressure."""
+    opts, prange = g.opts, g.prange
+    L: list[str] = []
     # One sweep over the rows computes the forces of a step and, particle by particle as soon as
     # nothing else reads it, finishes it and (drift=True) moves it on to the next step; the data
     # of a block are then still in cache. Rows read only partners of higher index, so particle j
@@ -721,11 +765,57 @@ def generate_source(chosen: dict[str, str], parallel: bool = True,
     L.append("    vol3 = 3.0 * box * box * box")
     L.append("    return sv / vol3, sk / vol3")
     L.append("")
+    return L
+
+
+def generate_source(chosen: dict[str, str], parallel: bool = True,
+                    split_rows: bool = True) -> tuple[str, tuple[str, ...]]:
+    """Python source of the kernels for the effect choice `chosen` (slot -> model).
+
+    split_rows: the row loop expects [apart | touching] rows (`nbr.partition_rows`) and leaves
+    a row with a contact made since the build for the canonical path; False emits the plain
+    loop over rows sorted by partner. The arguments are the same either way."""
+    g = _spec(chosen, parallel, split_rows)
+    rotation, history, split_rows = g.rotation, g.history, g.split_rows
+    R, F = _pair_row(g, False), _finish(g, False)
+    RS, FS = _pair_row(g, True), _finish(g, True)
+    K = _kick(g)
+    RP = [_flat_indexing(_record_indexing(line)) for line in RS]
+    # ask for the record of the partner PREFETCH_AHEAD entries on (rows are consecutive in k)
+    ahead = [
+        "kp = k0 + PREFETCH_AHEAD",
+        "kp = kp if kp < k_last else k_last",
+        f"jp = np.uint64(nj[kp]) * U{RECORD}",
+        "prefetch(P, jp); prefetch(P, jp + U8)",
+    ]
+    if history:  # the spring stream too: hardware prefetch stops at page ends (-3 %)
+        ahead.append("prefetch(histf, np.uint64(kp) * U3)")
+    RP = _place_prefetch(RP, ahead)
+    FP = [_flat_indexing(_record_indexing(line)) for line in FS]
+    KP = [_flat_indexing(_record_indexing(line)) for line in K]
+    R = [_flat_indexing(line) for line in R]
+    # the separate pair pass asks for the partner's position, velocity (and spin) as far ahead
+    R = _place_prefetch(R, [
+        "kp = k0 + PREFETCH_AHEAD",
+        "kp = kp if kp < k_last else k_last",
+        "jp = np.uint64(nj[kp]) * U3",
+        "prefetch(xf, jp); prefetch(vf, jp)" + ("; prefetch(wf, jp)" if rotation else ""),
+    ])
+    F = [_flat_indexing(line) for line in F]
+    K = [_flat_indexing(line) for line in K]
+    pair_views = _flat_views("x", "v", "w", "hist", "fpair", "tpj", "force", "torque")
+    L = _header(g)
+    L += _separate_passes(g, R, F, K, pair_views)
+    L += _sweep_units(g, RP, FP, KP)
+    L += _records(g)
+    L += _schedule(g)
     source = "\n".join(L) + "\n"
     if not split_rows:  # the plain loop reads neither csplit nor canon: no such arguments
         source = source.replace("nj, csplit, canon,", "nj,")
         assert "csplit" not in source and "canon" not in source
-    return source, tuple(params)
+    return source, g.params
+
+
 
 
 _LOADED: dict[str, KernelSet] = {}

@@ -9,7 +9,8 @@ import numpy as np
 import pandas as pd
 
 from packings.config import ConfigError
-from packings.dem.engine import Interrupted, State
+from packings.dem.protocol import Interrupted
+from packings.dem.state import State
 
 CSV_COLUMNS = ("x", "y", "z", "d", "vx", "vy", "vz", "wx", "wy", "wz")
 
@@ -131,7 +132,7 @@ def _spread_bits(v: np.ndarray) -> np.ndarray:
 # 32 768 at N = 262 144), and their records come from memory twice a step. In cell-lexicographic
 # order (x-slab, then y-pencil, then z cell) a particle's partners of higher index lie in its own
 # pencil, the next pencils of its slab, or the next slab: a few fronts that advance with the
-# sweep, each read in order (0.9 % beyond 32 768). Session 8, one thread, mu = 0.1, jammed
+# sweep, each read in order (0.9 % beyond 32 768). One thread, mu = 0.1, jammed
 # tiled boxes, ns per particle-step, Morton against lexicographic (alternating, best of 5):
 # N = 4096 146.8 / 147.7, 32 768 154.5 / 155.8, 262 144 160.3 / 149.9, 884 736 163.2 / 148.1;
 # N = 1000 125.3 / 124.9. Smaller systems keep the Morton numbering (and their bits).

@@ -27,6 +27,7 @@ from packings.dem.kernels import describe
 from packings.dem.prepare import random_placement, state_from_csv
 from packings.dem.runtime import active_layer, check_threading_layer
 from packings.dem.scene import Scene, load_scene
+from packings.dem.state import state_from_checkpoint, state_from_frame
 
 
 def prepare_random(scene: Scene, threads: int | None = None, log=None, stop=None,
@@ -70,16 +71,22 @@ def prepare_random(scene: Scene, threads: int | None = None, log=None, stop=None
                  strain=state.strain, t=state.t, step=state.step)
 
 
+def restart_state(path: str | Path, k: int = -1) -> tuple[State, dict]:
+    """(State, effects) to continue from frame k of a run file."""
+    from packings.io import read_frame
+
+    fr = read_frame(path, k)
+    return state_from_frame(fr), fr["effects"]
+
+
 def initial_state(scene: Scene, threads: int | None = None, log=None, stop=None,
                   checkpoint=None, resume: tuple | None = None) -> State:
-    from packings.io import state_from_frame
-
     init = scene.raw["initial"]
     if "file" in init:
         return state_from_csv(scene.resolve_path(init["file"]), float(scene.raw["box"]["length"]))
     if "restart" in init:
-        state, stored_effects = state_from_frame(scene.resolve_path(init["restart"]),
-                                                 int(init.get("frame", -1)))
+        state, stored_effects = restart_state(scene.resolve_path(init["restart"]),
+                                              int(init.get("frame", -1)))
         if dict(stored_effects) != dict(scene.effects):
             # forces were those of another model: let the new kernel recompute them
             state.force = None
@@ -274,7 +281,8 @@ def _read_resume(ckpt: Path, part: Path, digest: str, log):
 
     if not ckpt.exists():
         return None
-    state, position, counters, stored = read_checkpoint(ckpt)
+    saved, position, counters, stored = read_checkpoint(ckpt)
+    state = state_from_checkpoint(saved)
     if stored != digest:
         if log is not None:
             print(f"ignoring {ckpt}: it belongs to another scene", file=log)
