@@ -333,3 +333,23 @@ def test_switching_threads_between_calls_keeps_the_bits():
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     assert a.rebuilds > 0
     _same_bits(a, b)
+
+
+def test_iter_frames_reads_each_frame_as_read_frame_does(tmp_path):
+    from packings.dem.run import simulate
+    from packings.io import iter_frames, n_frames, read_frame
+
+    scene = _scene(tmp_path, 60, [{"strain_rate": 1e-4, "until": {"steps": 30000}}])
+    simulate(scene, tmp_path / "run.h5", progress=False)
+    run = tmp_path / "run.h5"
+    count = n_frames(run)
+    assert count >= 3
+    for picks in (None, [2, 0, -1]):
+        got = list(iter_frames(run, picks))
+        want = [read_frame(run, k) for k in (range(count) if picks is None else picks)]
+        assert len(got) == len(want)
+        for a, b in zip(got, want, strict=True):
+            assert a["index"] == b["index"] and a["step"] == b["step"]
+            assert np.array_equal(a["x"], b["x"]) and a["contacts"].equals(b["contacts"])
+    with pytest.raises(IndexError, match="out of range"):
+        list(iter_frames(run, [count]))

@@ -291,6 +291,14 @@ def test_frame_topology_and_tables(tmp_path):
     assert row.w2 == pytest.approx(
         _pot(frames[0].diagrams["normal"][1], frames[1].diagrams["normal"][1]), rel=1e-9
     )
+    # the workflow's `topology.distance`: POT throughout gives the same table
+    dense = T.distances_table(frames, distance="pot", mu=0.3)
+    assert dense[["frame_a", "frame_b", "network", "dim"]].equals(
+        dt[["frame_a", "frame_b", "network", "dim"]])
+    np.testing.assert_allclose(dense.w2, dt.w2, rtol=1e-9)
+    assert dense.bottleneck.equals(dt.bottleneck)
+    with pytest.raises(ValueError, match="topology.distance = 'fast'"):
+        T.distances_table(frames, distance="fast")
 
 
 def test_hdf5_round_trip_bitwise(tmp_path):

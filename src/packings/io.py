@@ -246,6 +246,35 @@ def _complete_frames(f: h5py.File) -> int:
     return int(min(f["frames/contact_count"].shape[0], f["frames/torque"].shape[0]))
 
 
+def _frame(f: h5py.File, idx: int, count: int) -> dict:
+    fr = f["frames"]
+    out = {name: fr[name][idx].item() for name in _FRAME_SCALARS}
+    out["reason"] = fr["reason"][idx].decode()
+    for name in _FRAME_ARRAYS:
+        out[name] = fr[name][idx]
+    out["virial"] = fr["virial"][idx] if "virial" in fr else None
+    out["d"] = f["particles/d"][()]
+    start = int(fr["contact_start"][idx])
+    m = int(fr["contact_count"][idx])
+    c = f["contacts"]
+    sl = slice(start, start + m)
+    ft = c["ft"][sl]
+    branch = c["branch"][sl]
+    spring = c["spring"][sl]
+    out["contacts"] = pd.DataFrame({
+        "i": c["i"][sl], "j": c["j"][sl], "fn": c["fn"][sl],
+        "ft": np.sqrt((ft**2).sum(axis=1)) if m else np.zeros(0),
+        "ftx": ft[:, 0], "fty": ft[:, 1], "ftz": ft[:, 2],
+        "bx": branch[:, 0], "by": branch[:, 1], "bz": branch[:, 2],
+        "sx": spring[:, 0], "sy": spring[:, 1], "sz": spring[:, 2],
+        "sliding": c["sliding"][sl],
+    })
+    out["index"] = idx
+    out["n_frames"] = count
+    out["effects"] = json.loads(f.attrs["effects"]) if "effects" in f.attrs else {}
+    return out
+
+
 def read_frame(path: str | Path, k: int = -1) -> dict:
     """Frame k (negative counts from the end): x (N, 3), d, v, omega, L, contacts (DataFrame
     with i, j, fn, ft (|f_t|), ftx, fty, ftz, bx, by, bz, sx, sy, sz, sliding), force, torque,
@@ -255,33 +284,19 @@ def read_frame(path: str | Path, k: int = -1) -> dict:
         if not -count <= k < count:
             raise IndexError(f"frame {k} out of range: {path} has {count} frame(s) "
                              f"(allowed {-count}..{count - 1})")
-        idx = k % count
-        fr = f["frames"]
-        out = {name: fr[name][idx].item() for name in _FRAME_SCALARS}
-        out["reason"] = fr["reason"][idx].decode()
-        for name in _FRAME_ARRAYS:
-            out[name] = fr[name][idx]
-        out["virial"] = fr["virial"][idx] if "virial" in fr else None
-        out["d"] = f["particles/d"][()]
-        start = int(fr["contact_start"][idx])
-        m = int(fr["contact_count"][idx])
-        c = f["contacts"]
-        sl = slice(start, start + m)
-        ft = c["ft"][sl]
-        branch = c["branch"][sl]
-        spring = c["spring"][sl]
-        out["contacts"] = pd.DataFrame({
-            "i": c["i"][sl], "j": c["j"][sl], "fn": c["fn"][sl],
-            "ft": np.sqrt((ft**2).sum(axis=1)) if m else np.zeros(0),
-            "ftx": ft[:, 0], "fty": ft[:, 1], "ftz": ft[:, 2],
-            "bx": branch[:, 0], "by": branch[:, 1], "bz": branch[:, 2],
-            "sx": spring[:, 0], "sy": spring[:, 1], "sz": spring[:, 2],
-            "sliding": c["sliding"][sl],
-        })
-        out["index"] = idx
-        out["n_frames"] = count
-        out["effects"] = json.loads(f.attrs["effects"]) if "effects" in f.attrs else {}
-    return out
+        return _frame(f, k % count, count)
+
+
+def iter_frames(path: str | Path, frames=None):
+    """The frames of a run in order (as `read_frame` returns them), the file opened once;
+    `frames`: an iterable of indices (negative from the end), default all."""
+    with _open(path) as f:
+        count = _complete_frames(f)
+        for k in range(count) if frames is None else frames:
+            if not -count <= k < count:
+                raise IndexError(f"frame {k} out of range: {path} has {count} frame(s) "
+                                 f"(allowed {-count}..{count - 1})")
+            yield _frame(f, k % count, count)
 
 
 def write_extxyz(frame: dict, path: str | Path) -> None:

@@ -44,15 +44,14 @@ def run_knob(knob: str, config: dict, zoom_runs: list[str], out: str, log=None) 
 
 def _zoom_knob(knob: str, config: dict, run: str) -> pd.DataFrame:
     from packings.analysis.runs import series_table
-    from packings.io import n_frames, read_frame, read_meta
+    from packings.io import iter_frames, n_frames, read_meta
     from packings.topology import FrameTopology
 
     a = config["accuracy"]
     mu = float(read_meta(run).get("mu", 0.0))
     count = n_frames(run)
     frames = []
-    for k in range(count):
-        fr = read_frame(run, k)
+    for fr in iter_frames(run):
         frames.append(FrameTopology(fr["contacts"], mu, fr["x"].shape[0]).compute())
     if knob == "output_interval":
         series = series_table(run)

@@ -6,11 +6,13 @@ from packings.analysis.runs import topology_of_run
 
 sm = snakemake  # noqa: F821
 flag = sm.params.config["topology"]["complex"] == "flag"
+distance = sm.params.config["topology"]["distance"]
 with open(sm.log[0], "w") as log:
     sys.stderr = log
     if sm.params.kind == "zoom":
         measures, distances = topology_of_run(
-            sm.input.run, sm.output.diagrams, flag=flag, log=log, rate=float(sm.wildcards.rate))
+            sm.input.run, sm.output.diagrams, flag=flag, log=log, distance=distance,
+            rate=float(sm.wildcards.rate))
         distances.to_csv(sm.output.distances, index=False)
     else:
         measures, _ = topology_of_run(sm.input.run, None, flag=flag, distances=False, log=log)

@@ -66,13 +66,13 @@ def largest_event_frames(frames: pd.DataFrame) -> tuple[int, int] | None:
 def event_particles(run, frames: pd.DataFrame) -> pd.DataFrame:
     """Positions and gained/lost flags of the particles across the largest event (Fig. 5b)."""
     from packings.analysis.contacts import particles_changing
-    from packings.io import read_frame
+    from packings.io import iter_frames
 
     cols = ["x", "y", "z", "d", "gained", "lost", "frame_a", "frame_b"]
     pair = largest_event_frames(frames)
     if pair is None:
         return pd.DataFrame(columns=cols)
-    fa, fb = read_frame(run, pair[0]), read_frame(run, pair[1])
+    fa, fb = iter_frames(run, pair)
     n = fa["x"].shape[0]
     ca, cb = fa["contacts"], fb["contacts"]
     gain, lose = particles_changing(ca["i"], ca["j"], cb["i"], cb["j"], n)

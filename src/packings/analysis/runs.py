@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from packings.analysis.contacts import contact_changes
-from packings.io import n_frames, read_frame, read_meta, read_series
+from packings.io import iter_frames, n_frames, read_meta, read_series
 from packings.topology import FrameTopology, distances_table, measures_table, write_diagrams
 
 
@@ -21,12 +21,10 @@ def frame_table(run: str | Path) -> pd.DataFrame:
     mean normal and tangential force, contact count, gained/lost contacts since the previous
     frame."""
     series = read_series(run).sort_values("step")
-    count = n_frames(run)
     rows = []
     prev = None
     n = None
-    for k in range(count):
-        fr = read_frame(run, k)
+    for k, fr in enumerate(iter_frames(run)):
         con = fr["contacts"]
         n = fr["x"].shape[0]
         row = {"frame": k, "step": int(fr["step"]), "t": fr["t"], "strain": fr["strain"],
@@ -54,9 +52,10 @@ def frame_table(run: str | Path) -> pd.DataFrame:
 
 def topology_of_run(run: str | Path, diagrams_out: str | Path | None = None,
                     flag: bool = True, distances: bool = True, log=None,
-                    **metadata) -> tuple[pd.DataFrame, pd.DataFrame]:
+                    distance: str = "exact", **metadata) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Persistence diagrams of every frame (optionally stored in `diagrams_out`), the measures
-    table and (if `distances`) the consecutive-frame distance table."""
+    table and (if `distances`) the consecutive-frame distance table, W2 by `distance`
+    ('exact' or 'pot', see `topology.storage.distances_table`)."""
     meta = read_meta(run)
     mu = float(meta.get("mu", 0.0))
     count = n_frames(run)
@@ -66,8 +65,7 @@ def topology_of_run(run: str | Path, diagrams_out: str | Path | None = None,
     h5 = h5py.File(diagrams_out, "w") if diagrams_out else None
     t0 = time.perf_counter()
     try:
-        for k in range(count):
-            fr = read_frame(run, k)
+        for k, fr in enumerate(iter_frames(run)):
             n = fr["x"].shape[0]
             ft = FrameTopology(fr["contacts"], mu, n_particles=n, flag=flag).compute()
             topo.append((k, ft))
@@ -89,7 +87,7 @@ def topology_of_run(run: str | Path, diagrams_out: str | Path | None = None,
     dists = pd.DataFrame()
     if distances:
         t1 = time.perf_counter()
-        dists = distances_table(topo, mu=mu, **extra, **metadata)
+        dists = distances_table(topo, distance=distance, mu=mu, **extra, **metadata)
         if log is not None:
             print(f"distances: {len(dists)} in {time.perf_counter() - t1:.1f} s", file=log)
     return measures, dists
