@@ -1,4 +1,4 @@
-"""Calibrate the cost model (`packings.cost`) from a finished preset's Snakemake benchmark files.
+"""Calibrate the cost model (`packings.workflow.cost`) from a finished preset's Snakemake benchmark files.
 
     python benchmarks/calibrate_cost.py results/default        # uses results/default/config.resolved.yaml
 
@@ -21,8 +21,8 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
-from packings import cost
 from packings.io import read_series
+from packings.workflow import cost
 
 
 def _measured(bench: Path, name: str) -> float | None:

@@ -4,8 +4,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from packings import accuracy as acc
-from packings import study
+from packings.workflow import accuracy as acc
+from packings.workflow import study
 
 
 def test_time_step_knob_rows_and_second_order_energy_error():

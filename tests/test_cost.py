@@ -5,9 +5,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from packings import cost
 from packings.cli import main
 from packings.config import validate
+from packings.workflow import cost
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -69,7 +69,7 @@ def _estimate(args) -> int:
     import yaml
 
     from packings.config import validate
-    from packings.cost import format_estimate
+    from packings.workflow.cost import format_estimate
 
     # the workflow's files: from the working directory (a checkout), else beside the package
     root = Path.cwd() if (Path.cwd() / "workflow/schemas").is_dir() \

@@ -241,6 +241,17 @@ def n_frames(path: str | Path) -> int:
         return _complete_frames(f)
 
 
+def frame_index(path: str | Path) -> pd.DataFrame:
+    """One row per complete frame, without the particle data: step, t, strain, L, L0, phi,
+    stage, reason."""
+    with _open(path) as f:
+        count = _complete_frames(f)
+        fr = f["frames"]
+        out = pd.DataFrame({name: fr[name][:count] for name in _FRAME_SCALARS})
+        out["reason"] = [r.decode() for r in fr["reason"][:count]]
+    return out
+
+
 def _complete_frames(f: h5py.File) -> int:
     # a frame counts once its last-written dataset holds it
     return int(min(f["frames/contact_count"].shape[0], f["frames/torque"].shape[0]))

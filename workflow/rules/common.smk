@@ -1,6 +1,6 @@
 # Shared definitions: labels, run lists, resources.
-from packings import cost
-from packings import workflow as wf
+from packings.workflow import cost
+import packings.workflow as wf
 
 MUS = wf.mu_labels(config)
 ZOOM_RATE = wf.label(config["zoom"]["strain_rate"])

@@ -1,4 +1,4 @@
-"""Snakemake wrapper for the accuracy-cost study (logic in packings.accuracy / packings.cost)."""
+"""Snakemake wrapper for the accuracy-cost study (logic in packings.workflow.study)."""
 
 import sys
 
@@ -6,7 +6,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-from packings import study  # noqa: E402
+from packings.workflow import study  # noqa: E402
 
 sm = snakemake  # noqa: F821
 with open(sm.log[0], "w") as log:

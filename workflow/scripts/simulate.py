@@ -6,7 +6,7 @@ from pathlib import Path
 
 import yaml
 
-from packings import workflow as wf
+import packings.workflow as wf
 from packings.dem.run import simulate
 
 sm = snakemake  # noqa: F821
@@ -24,7 +24,7 @@ def rel(path):
 if kind == "initial":
     scene = wf.initial_scene(config)
 elif kind == "load":
-    scene = wf.load_scene(config, float(sm.wildcards.mu), rel(sm.input.run))
+    scene = wf.loading_scene(config, float(sm.wildcards.mu), rel(sm.input.run))
 elif kind == "zoom":
     scene = wf.zoom_scene(config, float(sm.wildcards.mu), float(sm.wildcards.rate),
                           sm.input.run, restart_as=rel(sm.input.run))

@@ -44,7 +44,7 @@ def initial_scene(config: dict) -> dict:
     }
 
 
-def load_scene(config: dict, mu: float, initial_run: str | Path) -> dict:
+def loading_scene(config: dict, mu: float, initial_run: str | Path) -> dict:
     """Compression from phi0 through p_z (an exact frame there) up to phi_max."""
     load = config["loading"]
     return {
@@ -62,16 +62,14 @@ def load_scene(config: dict, mu: float, initial_run: str | Path) -> dict:
 
 def pz_frame(load_run: str | Path) -> int:
     """Index of the frame at the first crossing of p_z (end of the loading's first stage)."""
-    import h5py
+    from packings.io import frame_index
 
-    with h5py.File(load_run, "r") as f:
-        stage = f["frames/stage"][()]
-        reasons = [r.decode() for r in f["frames/reason"][()]]
-    hits = [k for k, (s, r) in enumerate(zip(stage, reasons, strict=True))
-            if s == 0 and r.startswith("end of stage")]
+    frames = frame_index(load_run)
+    hits = frames.index[(frames["stage"] == 0)
+                        & frames["reason"].str.startswith("end of stage")].tolist()
     if not hits:
         raise ValueError(f"{load_run}: no frame at the end of the p_z stage")
-    return hits[0]
+    return int(hits[0])
 
 
 def zoom_strain_estimate(load_run: str | Path, p_z: float, dp: float) -> float:
@@ -127,7 +125,7 @@ def rate_order(rates: list[str]) -> list[str]:
     return sorted(rates, key=lambda r: -float(r))
 
 
-__all__ = ["label", "mu_labels", "initial_scene", "load_scene", "zoom_scene", "zoom_runs",
+__all__ = ["label", "mu_labels", "initial_scene", "loading_scene", "zoom_scene", "zoom_runs",
            "pz_frame", "rate_order"]
 
 

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from packings import accuracy as acc
-from packings import cost
+from packings.workflow import accuracy as acc
+from packings.workflow import cost
 
 
 def run_knob(knob: str, config: dict, zoom_runs: list[str], out: str, log=None) -> pd.DataFrame:

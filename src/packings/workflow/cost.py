@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from packings import workflow as wf
+import packings.workflow as wf
 from packings.dem.scene import contact_duration, sphere_mass
 
 # CPU seconds per particle-step, one thread, from the default preset's benchmark files (N = 1000;
