@@ -154,3 +154,23 @@ def test_time_step_above_stability_limit_is_refused():
 
     with pytest.raises(ConfigError, match="fraction_of_tc.*stability limit"):
         scene(fraction=0.5)
+
+
+def test_the_series_energy_comes_from_what_the_effects_declare(monkeypatch):
+    """E_p sums the elastic energies the chosen normal and tangential effects declare; a model
+    with a force but no known energy is refused instead of reported with a wrong E_p."""
+    import dataclasses
+
+    from packings.dem import effects as fx
+
+    chosen = fx.choose_effects({"mu": 0.3, "kn": 2.0, "kt": 0.4, "gamma_n": 0.1}, {})
+    assert fx.elastic_energy_coefficients(chosen, {"kn": 2.0, "kt": 0.4}) == (2.0, 0.4)
+    frictionless = fx.choose_effects({"mu": 0.0, "kn": 2.0, "kt": 0.4}, {})
+    assert fx.elastic_energy_coefficients(frictionless, {"kn": 2.0, "kt": 0.4}) == (2.0, 0.0)
+    hertz = dataclasses.replace(fx.REGISTRY["normal"]["hooke"], name="hertz", energy=None)
+    monkeypatch.setitem(fx.REGISTRY["normal"], "hertz", hertz)
+    with pytest.raises(ValueError, match="'normal: hertz' declares no elastic energy"):
+        fx.elastic_energy_coefficients({**chosen, "normal": "hertz"}, {"kn": 2.0})
+    # the tangential spring's transport is the effect's own code, not the template's
+    spring = fx.REGISTRY["tangential"]["coulomb_spring"]
+    assert any(line.startswith("nsx = ") for line in spring.spring_code)

@@ -99,10 +99,19 @@ class Effect:
     needs: frozenset[str] = field(default_factory=frozenset)
     functions: tuple[str, ...] = ()
     doc: str = ""
+    # the update of the per-contact spring this effect keeps (hook pair_spring, before the
+    # trial forces): from the stored (sx, sy, sz) to this step's (nsx, nsy, nsz)
+    spring_code: tuple[str, ...] = ()
+    # the elastic energy this effect stores, as (form, parameter): ("quadratic", "kn") is
+    # 1/2 k_n delta^2 for a normal effect, 1/2 k_t |s|^2 for a tangential one; None for
+    # dissipative effects. The series' E_p is summed from these declarations only.
+    energy: tuple[str, str] | None = None
 
 
 # Hooks of the generated kernel (see kernels.py):
 #   pair_normal      adds to the scalar `fn`                  (inputs: delta, delta_dot)
+#   pair_spring      turns the stored spring into the tangent plane and advances it to this
+#                    step: (sx, sy, sz) -> (nsx, nsy, nsz)     (inputs: hist, n, vtx, dt)
 #   pair_tangential  adds to the trial force (ftx, fty, ftz)  (inputs: nsx, nsy, nsz, vtx, ...)
 #                    and to its viscous part (fdx, fdy, fdz)
 #   pair_limit       limits the trial force, sets `sliding`, and the new spring (nsx, nsy, nsz)
@@ -113,6 +122,7 @@ REGISTRY: dict[str, dict[str, Effect]] = {
         "hooke": Effect(
             "hooke", "normal", "pair_normal", ("fn += normal_hooke(delta, P_kn)",),
             ("kn",), functions=("normal_hooke",), doc="linear spring k_n delta",
+            energy=("quadratic", "kn"),
         ),
     },
     "normal_damping": {
@@ -134,6 +144,21 @@ REGISTRY: dict[str, dict[str, Effect]] = {
             ("kt",), frozenset({"history", "rotation", "tangential"}),
             functions=("tangential_spring",),
             doc="tangential spring k_t on the elastic tangential displacement, Coulomb-limited",
+            spring_code=(
+                "sx = hist[k, 0]; sy = hist[k, 1]; sz = hist[k, 2]",
+                "# keep the stored spring in the current tangent plane with its length kept;",
+                "# a zero spring (new contact) stays zero",
+                "sn = sx * nx + sy * ny + sz * nz",
+                "s2 = sx * sx + sy * sy + sz * sz",
+                "px = sx - sn * nx; py = sy - sn * ny; pz = sz - sn * nz",
+                "p2 = px * px + py * py + pz * pz",
+                "sc = math.sqrt(s2 / (p2 if p2 > 0.0 else 1.0))",
+                "sc = sc if p2 > 0.0 else 0.0",
+                "# advance the spring to this step (like x_{n+1} = x_n + v_{n+1/2} dt),",
+                "# so the elastic tangential force is second order as the normal one",
+                "nsx = px * sc + vtx * dt; nsy = py * sc + vty * dt; nsz = pz * sc + vtz * dt",
+            ),
+            energy=("quadratic", "kt"),
         ),
     },
     "tangential_damping": {
@@ -252,3 +277,24 @@ def needs(effects: list[Effect]) -> frozenset[str]:
     if "history" in out:
         out.add("rotation")
     return frozenset(out)
+
+
+ENERGY_FORMS = ("quadratic",)
+
+
+def elastic_energy_coefficients(chosen: dict[str, str], params: dict[str, float]
+                                ) -> tuple[float, float]:
+    """(k_normal, k_tangential) of the quadratic energies 1/2 k x^2 that the chosen normal and
+    tangential effects declare (0 for 'none'). An effect with a force but no energy the
+    observables know is refused, rather than reported with a wrong E_p."""
+    out = []
+    for slot in ("normal", "tangential"):
+        eff = REGISTRY[slot][chosen.get(slot, "none")]
+        if eff.name == "none":
+            out.append(0.0)
+            continue
+        if eff.energy is None or eff.energy[0] not in ENERGY_FORMS:
+            raise ValueError(f"effects: '{slot}: {eff.name}' declares no elastic energy of a "
+                             f"known form ({', '.join(ENERGY_FORMS)}): E_p cannot be reported")
+        out.append(float(params.get(eff.energy[1], 0.0)))
+    return out[0], out[1]

@@ -204,6 +204,8 @@ def _spec(chosen: dict[str, str], parallel: bool, split_rows: bool) -> _Spec:
     by_hook: dict[str, list[str]] = {}
     for eff in effects:
         by_hook.setdefault(eff.hook, []).extend(eff.code)
+        if eff.spring_code:
+            by_hook.setdefault("pair_spring", []).extend(eff.spring_code)
     unpack = [f"P_{p} = prm[{k}]" for k, p in enumerate(params)]
     prange = "nb.prange" if parallel else "range"
     # The pair kernel may fuse multiply-adds (FMA contraction only: no reassociation, no
@@ -317,18 +319,7 @@ def _pair_body(g: _Spec, scatter: bool) -> tuple[list[str], int]:
     body.extend(by_hook.get("pair_normal", []))
     if tangential:
         B("vtx = vrx - vn * nx; vty = vry - vn * ny; vtz = vrz - vn * nz")
-        B("sx = hist[k, 0]; sy = hist[k, 1]; sz = hist[k, 2]")
-        B("# keep the stored spring in the current tangent plane with its length kept;")
-        B("# a zero spring (new contact) stays zero")
-        B("sn = sx * nx + sy * ny + sz * nz")
-        B("s2 = sx * sx + sy * sy + sz * sz")
-        B("px = sx - sn * nx; py = sy - sn * ny; pz = sz - sn * nz")
-        B("p2 = px * px + py * py + pz * pz")
-        B("sc = math.sqrt(s2 / (p2 if p2 > 0.0 else 1.0))")
-        B("sc = sc if p2 > 0.0 else 0.0")
-        B("# advance the spring to this step (like x_{n+1} = x_n + v_{n+1/2} dt),")
-        B("# so the elastic tangential force is second order as the normal one")
-        B("nsx = px * sc + vtx * dt; nsy = py * sc + vty * dt; nsz = pz * sc + vtz * dt")
+        body.extend(by_hook.get("pair_spring", []))
         B("ftx = 0.0; fty = 0.0; ftz = 0.0")
         B("fdx = 0.0; fdy = 0.0; fdz = 0.0")
         body.extend(by_hook.get("pair_tangential", []))

@@ -26,6 +26,8 @@ MAX_RELATIVE_OVERLAP = 0.25
 @nb.njit(cache=True)
 def contact_stats(x, rad, box, nstart, nj, canon, hist, slide, kn, kt, has_hist, counts):
     """Contacts, energies and sliding count over the list (in canonical pair order, `canon`);
+    the energies are the quadratic ones 1/2 kn delta^2 and 1/2 kt |s|^2 with the coefficients
+    the chosen effects declare (`effects.elastic_energy_coefficients`);
     per-particle contact counts."""
     n = x.shape[0]
     inv_box = 1.0 / box

@@ -8,6 +8,7 @@ import math
 import numba as nb
 import numpy as np
 
+from packings.dem import effects as fx
 from packings.dem import neighbors as nbr
 from packings.dem.kernels import RECORD, compile_kernels
 from packings.dem.observables import MAX_RELATIVE_OVERLAP, contact_stats, contact_table, load_springs
@@ -52,8 +53,8 @@ class Simulation:
         self.rotation = self.kernels.rotation
         self.history = self.kernels.history
         self.prm = self.kernels.pack_params(scene.params())
-        self.kn = float(scene.contact["kn"])
-        self.kt = float(scene.contact.get("kt", 0.0))
+        # E_p of the series: the elastic energies the chosen effects declare
+        self.kn, self.kt = fx.elastic_energy_coefficients(self.effects, scene.params())
         self.mu = float(scene.contact.get("mu", 0.0))
         zero3 = np.zeros((0, 3))
         if self.rotation:
