@@ -226,13 +226,14 @@ def test_toy_example_w2():
     np.testing.assert_allclose(toy["b"], [[1.0, 0.0], [0.6, 0.3]])
 
 
-def test_toy_fallback_diagrams():
-    from packings.figures.topo import TOY_EDGES, TOY_FORCES, _beta0_path
-
-    i, j = zip(*TOY_EDGES, strict=True)
-    np.testing.assert_allclose(_beta0_path(i, j, TOY_FORCES["a"]),
-                               [[1.0, 0.0], [0.5, 0.3], [0.2, 0.1]])
-    np.testing.assert_allclose(_beta0_path(i, j, TOY_FORCES["b"]), [[1.0, 0.0], [0.6, 0.3]])
+def test_toy_matching_pairs_every_point_once():
+    toy = figures.toy_example()
+    # two off-diagonal pairs and one point of (a) sent to the diagonal
+    assert len(toy["pairs"]) == 3
+    cost = sum(float(np.sum((pa - pb) ** 2)) for pa, pb in toy["pairs"])
+    assert np.sqrt(cost) == pytest.approx(toy["w2"], abs=1e-12)
+    diagonal = [pb for _, pb in toy["pairs"] if pb[0] == pb[1]]
+    np.testing.assert_allclose(diagonal, [[0.15, 0.15]])
 
 
 def test_name_parsing_and_colours():

@@ -42,10 +42,7 @@ def frame_table(run: str | Path) -> pd.DataFrame:
     if len(frames) and len(series):
         merged = pd.merge_asof(frames.sort_values("step"), series.drop(columns=["t", "strain"]),
                                on="step", direction="nearest")
-        merged["ek_ep"] = np.where(merged["ep"] > 0, merged["ek"] / merged["ep"].where(
-            merged["ep"] > 0, 1.0), 0.0)
-        merged["ea_ep"] = np.where(merged["ep"] > 0, merged["ea"] / merged["ep"].where(
-            merged["ep"] > 0, 1.0), 0.0)
+        merged = with_energy_ratios(merged)
         return merged
     return frames
 
@@ -95,8 +92,12 @@ def topology_of_run(run: str | Path, diagrams_out: str | Path | None = None,
 
 def series_table(run: str | Path) -> pd.DataFrame:
     """The run's series with E_k/E_p and E_a/E_p (0 where E_p = 0)."""
-    s = read_series(run)
-    ep = s["ep"].where(s["ep"] > 0, np.nan)
-    s["ek_ep"] = (s["ek"] / ep).fillna(0.0)
-    s["ea_ep"] = (s["ea"] / ep).fillna(0.0)
-    return s
+    return with_energy_ratios(read_series(run))
+
+
+def with_energy_ratios(df: pd.DataFrame) -> pd.DataFrame:
+    """`df` with E_k/E_p and E_a/E_p added (0 where E_p = 0: no contacts, no ratio)."""
+    ep = df["ep"].where(df["ep"] > 0, np.nan)
+    df["ek_ep"] = (df["ek"] / ep).fillna(0.0)
+    df["ea_ep"] = (df["ea"] / ep).fillna(0.0)
+    return df

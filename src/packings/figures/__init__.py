@@ -67,7 +67,7 @@ import warnings
 from collections.abc import Callable, Mapping, Sequence
 
 from . import averages, classical, table, topo
-from .topo import toy_annotation, toy_example, w2_matching
+from .topo import toy_annotation, toy_example
 
 FIGURES: dict[str, dict] = {
     "table1": {"func": table.table1, "needs": ["table1"], "optional": [],
@@ -131,4 +131,4 @@ def make(name: str, inputs: Mapping[str, Sequence[str] | str] | None, outputs: S
     func(*args, outputs, config or {}, **kwargs)
 
 
-__all__ = ["FIGURES", "INPUT_KEYS", "make", "toy_example", "toy_annotation", "w2_matching"]
+__all__ = ["FIGURES", "INPUT_KEYS", "make", "toy_example", "toy_annotation"]

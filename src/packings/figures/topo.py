@@ -17,102 +17,33 @@ TOY_EDGES = [(0, 1), (1, 2), (2, 3), (3, 4), (4, 5)]
 TOY_FORCES = {"a": [1.0, 0.3, 0.5, 0.1, 0.2], "b": [1.0, 0.3, 0.6, 0.5, 0.4]}
 
 
-def _beta0_path(i, j, w) -> np.ndarray:
-    """beta0 diagram of a graph filtered from above (union-find); fallback when
-    packings.topology is unavailable. Rows (birth, death), essential class dies at 0."""
-    nodes = sorted(set(i) | set(j))
-    birth = {v: 0.0 for v in nodes}
-    for a, b, f in zip(i, j, w, strict=True):
-        birth[a] = max(birth[a], f)
-        birth[b] = max(birth[b], f)
-    parent = {v: v for v in nodes}
-
-    def find(v):
-        while parent[v] != v:
-            parent[v] = parent[parent[v]]
-            v = parent[v]
-        return v
-
-    rows = []
-    for a, b, f in sorted(zip(i, j, w, strict=True), key=lambda t: -t[2]):
-        ra, rb = find(a), find(b)
-        if ra == rb:
-            continue
-        young, old = (ra, rb) if birth[ra] < birth[rb] else (rb, ra)
-        if birth[young] > f:
-            rows.append((birth[young], f))
-        parent[young] = old
-    roots = {find(v) for v in nodes}
-    rows += [(birth[r], 0.0) for r in roots]
-    rows.sort(key=lambda r: (-r[0], -r[1]))
-    return np.array(rows, dtype=float).reshape(-1, 2)
-
-
-def w2_matching(a: np.ndarray, b: np.ndarray):
-    """Optimal W2 matching of two diagrams with diagonal projections.
-
-    Returns (w2, bottleneck_of_this_matching, pairs) where pairs are (pa, pb) point pairs
-    (a diagonal match pairs a point with its orthogonal projection)."""
-    from scipy.optimize import linear_sum_assignment
-
-    a = np.asarray(a, float).reshape(-1, 2)
-    b = np.asarray(b, float).reshape(-1, 2)
-    n, m = len(a), len(b)
-    big = 1e12
-    cost = np.zeros((n + m, n + m))
-    da = (a[:, 0] - a[:, 1]) ** 2 / 2.0  # squared distance to the diagonal
-    db = (b[:, 0] - b[:, 1]) ** 2 / 2.0
-    cost[:n, :m] = ((a[:, None, :] - b[None, :, :]) ** 2).sum(-1)
-    cost[:n, m:] = big
-    cost[:n, m:][np.arange(n), np.arange(n)] = da
-    cost[n:, :m] = big
-    cost[n:, :m][np.arange(m), np.arange(m)] = db
-    r, c = linear_sum_assignment(cost)
-    pairs, total, linf = [], 0.0, 0.0
-
-    def proj(pt):
-        s = (pt[0] + pt[1]) / 2.0
-        return np.array([s, s])
-
-    for ri, ci in zip(r, c, strict=True):
-        if ri < n and ci < m:
-            pa, pb = a[ri], b[ci]
-        elif ri < n:
-            pa, pb = a[ri], proj(a[ri])
-        elif ci < m:
-            pa, pb = proj(b[ci]), b[ci]
-        else:
-            continue
-        total += float(cost[ri, ci])
-        linf = max(linf, float(np.max(np.abs(pa - pb))))
-        pairs.append((pa, pb))
-    return float(np.sqrt(total)), linf, pairs
+def _projection(pt: np.ndarray) -> np.ndarray:
+    s = 0.5 * (pt[0] + pt[1])
+    return np.array([s, s])
 
 
 def toy_example() -> dict:
-    """The paper's Fig. 1 toy networks: beta0 diagrams of (a) and (b), the optimal W2
-    matching, W2 (0.1225) and the bottleneck distance (0.1)."""
+    """The paper's Fig. 1 toy networks: beta0 diagrams of (a) and (b), an optimal W2
+    matching (point pairs; a diagonal match pairs a point with its projection), W2 (0.1225)
+    and the bottleneck distance (0.1)."""
+    from packings.topology import bottleneck, diagrams, wasserstein
+    from packings.topology.distances import optimal_matching
+
     i = [e[0] for e in TOY_EDGES]
     j = [e[1] for e in TOY_EDGES]
-    dg = {}
-    try:
-        from packings.topology import diagrams
-
-        for k, w in TOY_FORCES.items():
-            dg[k] = np.asarray(diagrams(i, j, w)[0], float)
-    except Exception:  # noqa: BLE001 - any failure: use the local implementation
-        dg = {k: _beta0_path(i, j, w) for k, w in TOY_FORCES.items()}
-    w2, linf, pairs = w2_matching(dg["a"], dg["b"])
-    bott = linf
-    try:
-        from packings.topology import bottleneck, wasserstein
-
-        w2 = float(wasserstein(dg["a"], dg["b"]))
-        bott = float(bottleneck(dg["a"], dg["b"]))
-    except Exception:  # noqa: BLE001
-        pass
-    return {"a": dg["a"], "b": dg["b"], "pairs": pairs, "w2": w2, "bottleneck": bott,
-            "w2_matching": w2_matching(dg["a"], dg["b"])[0]}
+    dg = {k: np.asarray(diagrams(i, j, w)[0], float) for k, w in TOY_FORCES.items()}
+    w2_matched, matching = optimal_matching(dg["a"], dg["b"])
+    pairs = []
+    for ia, ib in matching:
+        if ia >= 0 and ib >= 0:
+            pairs.append((dg["a"][ia], dg["b"][ib]))
+        elif ia >= 0:
+            pairs.append((dg["a"][ia], _projection(dg["a"][ia])))
+        elif ib >= 0:
+            pairs.append((_projection(dg["b"][ib]), dg["b"][ib]))
+    return {"a": dg["a"], "b": dg["b"], "pairs": pairs,
+            "w2": float(wasserstein(dg["a"], dg["b"])),
+            "bottleneck": float(bottleneck(dg["a"], dg["b"])), "w2_matching": w2_matched}
 
 
 def toy_annotation(toy: dict | None = None) -> str:

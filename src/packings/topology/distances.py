@@ -92,6 +92,19 @@ def _w2_pot(a: np.ndarray, b: np.ndarray) -> float:
     )
 
 
+def optimal_matching(a, b) -> tuple[float, list[tuple[int, int]]]:
+    """W2 of two small diagrams and one optimal matching (GUDHI's dense solver): pairs (i, j) of
+    row indices of `a` and `b`, -1 where a point is matched to the diagonal. For drawing a
+    matching; `wasserstein` is the fast way to the value."""
+    from gudhi.wasserstein import wasserstein_distance
+
+    a, b = _as_diagram(a), _as_diagram(b)
+    value, matching = wasserstein_distance(
+        np.ascontiguousarray(a[:, ::-1]), np.ascontiguousarray(b[:, ::-1]), matching=True,
+        order=2.0, internal_p=2.0)
+    return float(value), [(int(i), int(j)) for i, j in np.asarray(matching).reshape(-1, 2)]
+
+
 def _candidates(a, b, k):
     """Union of k-nearest-neighbour pairs A->B and B->A; CSR by A row."""
     from scipy.spatial import cKDTree
