@@ -64,6 +64,7 @@ def _export(args) -> int:
 
 
 def _estimate(args) -> int:
+    from importlib import resources
     from pathlib import Path
 
     import yaml
@@ -71,11 +72,11 @@ def _estimate(args) -> int:
     from packings.config import validate
     from packings.workflow.cost import format_estimate
 
-    # the workflow's files: from the working directory (a checkout), else beside the package
-    root = Path.cwd() if (Path.cwd() / "workflow/schemas").is_dir() \
-        else Path(__file__).resolve().parents[2]
-    schema = root / "workflow/schemas/config.schema.yaml"
-    base = root / "config.yaml"
+    # the preset schema is package data; the default preset is the checkout's config.yaml
+    # where the command runs in one (else the schema's defaults, which are that preset)
+    schema = yaml.safe_load(resources.files("packings").joinpath(
+        "schemas/config.schema.yaml").read_text())
+    base = Path.cwd() / "config.yaml"
     config = yaml.safe_load(base.read_text()) if base.exists() else {}
     if args.configfile:
         for key, value in (yaml.safe_load(Path(args.configfile).read_text()) or {}).items():
