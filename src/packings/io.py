@@ -310,6 +310,13 @@ def iter_frames(path: str | Path, frames=None):
             yield _frame(f, k % count, count)
 
 
+def create_diagrams_file(path: str | Path) -> h5py.File:
+    """A new persistence-diagram file, one group per frame (filled by
+    `packings.topology.write_diagrams`); close it when done."""
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    return h5py.File(path, "w")
+
+
 def write_extxyz(frame: dict, path: str | Path) -> None:
     """Write a frame as extended XYZ (OVITO, ParaView): positions, diameter, radius,
     velocities, angular velocities and the number of contacts per particle."""

@@ -7,12 +7,11 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-import h5py
 import numpy as np
 import pandas as pd
 
 from packings.analysis.contacts import contact_changes
-from packings.io import iter_frames, n_frames, read_meta, read_series
+from packings.io import create_diagrams_file, iter_frames, n_frames, read_meta, read_series
 from packings.topology import FrameTopology, distances_table, measures_table, write_diagrams
 
 
@@ -59,7 +58,7 @@ def topology_of_run(run: str | Path, diagrams_out: str | Path | None = None,
     topo = []
     extra: dict[str, dict] = {"p": {}, "phi": {}, "step": {}}
     series = read_series(run).sort_values("step")
-    h5 = h5py.File(diagrams_out, "w") if diagrams_out else None
+    h5 = create_diagrams_file(diagrams_out) if diagrams_out else None
     t0 = time.perf_counter()
     try:
         for k, fr in enumerate(iter_frames(run)):
