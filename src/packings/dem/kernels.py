@@ -44,6 +44,7 @@ import os
 import re
 import sys
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 from types import ModuleType
 
@@ -619,144 +620,15 @@ def _records(g: _Spec) -> list[str]:
 
 
 def _schedule(g: _Spec) -> list[str]:
-    """The fixed schedule: the sweep, many steps in compiled code, the pressure."""
-    opts, prange = g.opts, g.prange
-    L: list[str] = []
-    # One sweep over the rows computes the forces of a step and, particle by particle as soon as
-    # nothing else reads it, finishes it and (drift=True) moves it on to the next step; the data
-    # of a block are then still in cache. Rows read only partners of higher index, so particle j
-    # is done with once the rows of all its reverse partners (all < j) are; a particle whose
-    # first reverse partner lies in an earlier chunk (another thread) waits for the `late` pass.
-    # Reverse sums of the others are scattered into their force slots by the rows (`ready`).
-    # The arithmetic per particle is that of pair_forces + finish_forces (+ kick_drift): the
-    # same bits for any chunking or thread count.
-    L.append(f"@nb.njit({opts})")
-    L.append(
-        "def sweep(P, box, erate, dt, chunks, sblocks, ready, late, nstart, nj, csplit, canon, "
-        "rstart, rk, hist, slide, fpair, tpj, virp, prm, inv_m, inv_i, sref, disp2, drift, "
-        "scale_next, box_next, store):"
-    )
-    L.append("    sreff = sref.reshape(-1); fpairf = fpair.reshape(-1); tpjf = tpj.reshape(-1)")
-    L.append("    half_dt = 0.5 * dt")
-    L.append(f"    for c in {prange}(chunks.shape[0] - 1):")
-    L.append("        for b in range(chunks[c], chunks[c + 1]):")
-    L.append("            lo = sblocks[b]; hi = sblocks[b + 1]")
-    L.append("            pair_rows(lo, hi, P, box, erate, dt, nstart, nj, csplit, canon, hist, "
-             "slide, fpair, tpj, virp, prm, ready, store)")
-    L.append("            for i in range(lo, hi):")
-    L.append("                if ready[i]:")
-    L.append("                    finish_one(i, P, inv_m, inv_i, rstart, rk, fpairf, tpjf, prm, "
-             "half_dt, ready)")
-    L.append("                    if drift:")
-    L.append("                        kick_drift_one(i, P, inv_m, inv_i, dt, scale_next, box_next, "
-             "sreff, disp2)")
-    L.append("                        clear_one(i, P)  # for the next step's scatter")
-    L.append(f"    for q in {prange}(late.shape[0]):")
-    L.append("        i = late[q]")
-    L.append("        finish_one(i, P, inv_m, inv_i, rstart, rk, fpairf, tpjf, prm, half_dt, ready)")
-    L.append("        if drift:")
-    L.append("            kick_drift_one(i, P, inv_m, inv_i, dt, scale_next, box_next, sreff, "
-             "disp2)")
-    L.append("")
-
-    # ---- many steps in compiled code: returns at a list expiry or a pressure crossing -----------
-    L.append("@nb.njit(cache=True, error_model='numpy')")
-    L.append(
-        "def advance(nsteps, erate, p_target, clock, x, v, w, rad, mass, inv_m, inv_i, force, "
-        "torque, sref, disp2, fused, P, blocks, chunks, sblocks, ready, late, nstart, nj, csplit, "
-        "canon, rstart, rk, hist, slide, fpair, tpj, virp, prm, dt, d_max, skin, pblocks, bmax):"
-    )
-    L.append('    """Up to nsteps steps. clock = [t, strain, box, box0, box_ref, step].')
-    L.append("    Returns (steps done, status): 0 done, 1 list expired (forces of the last step")
-    L.append("    not yet computed), 2 pressure reached p_target (> 0). With `fused`, the steps")
-    L.append("    run on the records P (packed here, unpacked at the end) and the next step's")
-    L.append("    kick and drift are done inside the force sweep, except after the last step")
-    L.append("    (and every step of a run to a pressure), which ends at whole-step velocities;")
-    L.append('    without, separate passes on the arrays (the same bits)."""')
-    L.append("    if fused:")
-    L.append("        pack(P, x, v, w, rad, force, torque)")
-    L.append("    moved_on = False")
-    L.append("    done = nsteps")
-    L.append("    status = 0")
-    L.append("    for s in range(nsteps):")
-    L.append("        strain = clock[1] + erate * dt")
-    L.append("        box_new = clock[3] * math.exp(-strain)")
-    L.append("        scale = box_new / clock[2]")
-    L.append("        if not moved_on:")
-    L.append("            if fused:")
-    L.append("                kick_drift_all(P, inv_m, inv_i, dt, scale, box_new, sref, disp2, ready)")
-    L.append("            else:")
-    L.append("                kick_drift(x, v, w, inv_m, inv_i, force, torque, dt, scale, box_new, "
-             "sref, disp2, pblocks, bmax)")
-    L.append("        clock[0] += dt")
-    L.append("        clock[1] = strain")
-    L.append("        clock[2] = box_new")
-    L.append("        clock[5] += 1.0")
-    L.append("        worst = 0.0")
-    L.append("        if fused:")
-    L.append("            for i in range(disp2.shape[0]):")
-    L.append("                if disp2[i] > worst:")
-    L.append("                    worst = disp2[i]")
-    L.append("        else:  # the kick's block maxima (no serial pass over data of both cores)")
-    L.append("            for b in range(bmax.shape[0]):")
-    L.append("                if bmax[b] > worst:")
-    L.append("                    worst = bmax[b]")
-    L.append("        moved = box_new * math.sqrt(worst)")
-    L.append("        if (box_new / clock[4]) * (d_max + skin) - 2.0 * moved < d_max:")
-    L.append("            done = s + 1")
-    L.append("            status = 1")
-    L.append("            break")
-    L.append("        if fused:")
-    L.append("            moved_on = s + 1 < nsteps and p_target <= 0.0")
-    L.append("            # the next step's box, computed exactly as at the top of the loop")
-    L.append("            box_next = clock[3] * math.exp(-(strain + erate * dt))")
-    L.append("            sweep(P, box_new, erate, dt, chunks, sblocks, ready, late, nstart, nj, "
-             "csplit, canon, rstart, rk, hist, slide, fpair, tpj, virp, prm, inv_m, inv_i, sref, "
-             "disp2, moved_on, box_next / box_new, box_next, not moved_on)")
-    L.append("        else:")
-    L.append("            pair_forces(x, v, w, rad, box_new, erate, dt, blocks, nstart, nj, csplit, "
-             "canon, hist, slide, fpair, tpj, force, torque, virp, prm)")
-    L.append("            finish_forces(v, w, rad, inv_m, inv_i, rstart, rk, fpair, tpj, force, torque, "
-             "prm, dt, pblocks)")
-    L.append("        if p_target > 0.0:")
-    L.append("            if fused:")
-    L.append("                pc, pk = pressure_parts_records(virp, mass, P, box_new)")
-    L.append("            else:")
-    L.append("                pc, pk = pressure_parts(virp, mass, v, box_new)")
-    L.append("            if pc + pk >= p_target:")
-    L.append("                done = s + 1")
-    L.append("                status = 2")
-    L.append("                break")
-    L.append("    if fused:")
-    L.append("        unpack(P, x, v, w, force, torque)")
-    L.append("    return done, status")
-    L.append("")
-    L.append("@nb.njit(cache=True, error_model='numpy')")
-    L.append("def pressure_parts_records(virp, mass, P, box):")
-    L.append('    """pressure_parts with the velocities read from the records."""')
-    L.append("    sv = 0.0")
-    L.append("    sk = 0.0")
-    L.append("    for i in range(virp.shape[0]):")
-    L.append("        sv += virp[i]")
+    """The fixed schedule (schedule.py.tmpl): the sweep, many steps in compiled code, the
+    pressure."""
+    text = resources.files("packings.dem").joinpath("schedule.py.tmpl").read_text()
+    lines = text.splitlines()
+    while lines and lines[0].startswith("#"):
+        lines.pop(0)
     o = RECORD_FIELDS["v"]
-    L.append(f"        v0 = P[{RECORD} * i + {o}]; v1 = P[{RECORD} * i + {o + 1}]; "
-             f"v2 = P[{RECORD} * i + {o + 2}]")
-    L.append("        sk += mass[i] * (v0 * v0 + v1 * v1 + v2 * v2)")
-    L.append("    vol3 = 3.0 * box * box * box")
-    L.append("    return sv / vol3, sk / vol3")
-    L.append("")
-    L.append("@nb.njit(cache=True, error_model='numpy')")
-    L.append("def pressure_parts(virp, mass, v, box):")
-    L.append('    """Contact (virial) and kinetic parts of the pressure, summed in index order."""')
-    L.append("    sv = 0.0")
-    L.append("    sk = 0.0")
-    L.append("    for i in range(virp.shape[0]):")
-    L.append("        sv += virp[i]")
-    L.append("        sk += mass[i] * (v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] + v[i, 2] * v[i, 2])")
-    L.append("    vol3 = 3.0 * box * box * box")
-    L.append("    return sv / vol3, sk / vol3")
-    L.append("")
-    return L
+    return "\n".join(lines).format(opts=g.opts, prange=g.prange, record=RECORD, v0=o,
+                                   v1=o + 1, v2=o + 2).split("\n")
 
 
 def generate_source(chosen: dict[str, str], parallel: bool = True,
