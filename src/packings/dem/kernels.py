@@ -19,22 +19,21 @@ a random pattern, and is predicted (one thread: N = 4096 153 ns per particle-ste
 met before any contact is summed; that row is then summed in canonical order through `canon`.
 Below `plan.SPLIT_ROWS_MIN_PARTICLES` the rows stay one sorted part and the plain kernel is
 compiled instead (`split_rows=False`): no second exit, no canonical path, and no `csplit` and
-`canon` arguments. Those two unused arguments alone made the N = 1000 default loading 5 %
+`canon` arguments. Those two unused arguments alone make the N = 1000 default loading 5 %
 slower (76.2-77.7 s against 72.8-73.6 s without them, same kernel otherwise).
 
-Locality: within one compiled `advance` call of N >= 16384 particles, a step is a single sweep
-over blocks of rows: the pair forces of a block, then, for each of its particles that nothing
-later in the sweep reads, the body terms, second half kick and the next step's kick and drift.
-The reverse sums of those particles are scattered by the rows into their force slot (the order
-of the rows is the canonical order), the others' are gathered from stored pair forces. The
-sweep works on one 128-byte record per particle (position, radius, velocity, spin, force,
-torque) and prefetches the record of the partner 32 list entries ahead: along a space-filling
-curve a few per cent of the partners lie far away in memory, more of them the larger N, and
-without the prefetch each such fetch stalls the pair loop for a full memory latency
+Locality: within one compiled `advance` call of N >= 4096 particles with one thread (16 384 with
+two; `plan.use_sweep`), a step is a single sweep over blocks of rows: the pair forces of a block,
+then, for each of its particles that nothing later in the sweep reads, the body terms, second half
+kick and the next step's kick and drift. The reverse sums of those particles are scattered by the
+rows into their force slot (the order of the rows is the canonical order), the others' are gathered
+from stored pair forces. The sweep works on one 128-byte record per particle (position, radius,
+velocity, spin, force, torque) and prefetches the record of the partner 32 list entries ahead:
+along a space-filling curve a few per cent of the partners lie far away in memory, more of them the
+larger N, and without the prefetch each such fetch stalls the pair loop for a full memory latency
 (benchmarks/bench_dem.py --scaling, one thread, N = 262144: 165-170 ns per particle-step with
-records and prefetch, 217 without). The per-particle arithmetic is exactly that of the
-separate passes, so the bits are the same.
-"""
+records and prefetch, 217 without). The per-particle arithmetic is exactly that of the separate
+passes, so the bits are the same."""
 
 from __future__ import annotations
 

@@ -35,7 +35,7 @@ def use_sweep(n: int, threads: int) -> bool:
 # against two-part rows; jammed: `bench_dem.py --rows`, loading: the default load scene cut at
 # phi = 0.70): N = 1000 jammed the same, loading 73.0-73.2 s against 76.2-77.5 s;
 # N = 2048 jammed 141-143 against 135-136 ns, loading 179.3-180.4 s against 175.8-177.1 s;
-# N = 4096 jammed 152-156 against 140-146 ns. Sizes between 1000 and 2048 were not measured.
+# N = 4096 jammed 152-156 against 140-146 ns. Sizes between 1000 and 2048 are not measured.
 SPLIT_ROWS_MIN_PARTICLES = 2048
 
 

@@ -74,7 +74,7 @@ properties:
     type: object
     additionalProperties: false
     properties:
-      skin: {type: number, exclusiveMinimum: 0, default: 0.2, description: "Verlet skin, in mean diameters (0.2: fastest measured, benchmarks/bench_dem.py)"}
+      skin: {type: number, exclusiveMinimum: 0, default: 0.2, description: "Verlet skin, in mean diameters (0.1-0.2 measure within 3 % of each other, 0.3 ~5 % slower: docs/dem-performance.md)"}
   threads: {type: integer, minimum: 1, maximum: 1024}
   protocol:
     type: array
