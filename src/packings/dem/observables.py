@@ -23,6 +23,13 @@ SERIES_COLUMNS = (
 MAX_RELATIVE_OVERLAP = 0.25
 
 
+@nb.njit(cache=True, inline="always")
+def _pair_gap(x, rad, i, j, box, inv_box):
+    """Minimal-image separation of i and j, their contact distance and squared distance."""
+    dx, dy, dz = separation(x, i, j, box, inv_box)
+    return dx, dy, dz, rad[i] + rad[j], dx * dx + dy * dy + dz * dz
+
+
 @nb.njit(cache=True)
 def contact_stats(x, rad, box, nstart, nj, canon, hist, slide, kn, kt, has_hist, counts):
     """Contacts, energies and sliding count over the list (in canonical pair order, `canon`);
@@ -42,9 +49,7 @@ def contact_stats(x, rad, box, nstart, nj, canon, hist, slide, kn, kt, has_hist,
         for kk in range(nstart[i], nstart[i + 1]):
             k = canon[kk]
             j = nj[k]
-            dx, dy, dz = separation(x, i, j, box, inv_box)
-            rs = rad[i] + rad[j]
-            r2 = dx * dx + dy * dy + dz * dz
+            dx, dy, dz, rs, r2 = _pair_gap(x, rad, i, j, box, inv_box)
             if r2 >= rs * rs:
                 continue
             delta = rs - math.sqrt(r2)
@@ -73,9 +78,8 @@ def contact_table(x, rad, box, nstart, nj, canon, fpair, hist, slide, has_hist):
         for kk in range(nstart[i], nstart[i + 1]):
             k = canon[kk]
             j = nj[k]
-            dx, dy, dz = separation(x, i, j, box, inv_box)
-            rs = rad[i] + rad[j]
-            if dx * dx + dy * dy + dz * dz < rs * rs:
+            _, _, _, rs, r2 = _pair_gap(x, rad, i, j, box, inv_box)
+            if r2 < rs * rs:
                 m += 1
     pairs = np.empty((m, 2), dtype=np.int64)
     fn = np.empty(m)
@@ -88,9 +92,7 @@ def contact_table(x, rad, box, nstart, nj, canon, fpair, hist, slide, has_hist):
         for kk in range(nstart[i], nstart[i + 1]):
             k = canon[kk]
             j = nj[k]
-            dx, dy, dz = separation(x, i, j, box, inv_box)
-            rs = rad[i] + rad[j]
-            r2 = dx * dx + dy * dy + dz * dz
+            dx, dy, dz, rs, r2 = _pair_gap(x, rad, i, j, box, inv_box)
             if r2 >= rs * rs:
                 continue
             r = math.sqrt(r2)
