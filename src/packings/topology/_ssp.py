@@ -70,6 +70,180 @@ def _hpop(hk, hv, size):
 
 
 @njit(cache=True)
+def _column_reduction(n, m, indptr, indices, cost, dB, mateA, mateB, costB, piS, piT, fbox):
+    """Initial flow and duals: piT[v] = the cheapest incoming arc, assigned if its source is
+    free."""
+    mateA[:] = -1
+    mateB[:] = -1
+    piS[:] = 0.0
+    # column reduction: piT[v] = cheapest incoming arc, assign if source free
+    argB = np.full(m, n, np.int64)
+    for j in range(m):
+        piT[j] = dB[j]
+    for i in range(n):
+        for e in range(indptr[i], indptr[i + 1]):
+            j = indices[e]
+            if cost[e] < piT[j]:
+                piT[j] = cost[e]
+                argB[j] = i
+    piT[m] = 0.0  # DS -> DT costs 0 and every A_i -> DT costs >= 0
+    K = 0
+    for j in range(m):
+        s = argB[j]
+        if s == n:
+            mateB[j] = n
+            costB[j] = dB[j]
+            K += 1
+        elif mateA[s] == -1:
+            mateA[s] = j
+            mateB[j] = s
+            costB[j] = piT[j]
+    fbox[0] = min(m - K, n)
+
+
+@njit(cache=True)
+def _shortest_path(s, n, m, nS, indptr, indices, cost, dA, dB, mateA, mateB, costB, piS, piT,
+                   f, defT, dS, dT, finS, finT, predS, predT, predC, touched, hk, hv):
+    """Dijkstra on reduced costs from source node s to the nearest free sink node. Returns
+    (target, its distance D, number of touched nodes); labels stay set for the caller."""
+    nt = 0
+    size = 0
+    dS[s] = 0.0
+    touched[nt] = s
+    nt += 1
+    size = _hpush(hk, hv, size, 0.0, s)
+    target = -1
+    D = 0.0
+    while size > 0:
+        key, code, size = _hpop(hk, hv, size)
+        if code < nS:
+            u = code
+            if finS[u] or key > dS[u]:
+                continue
+            finS[u] = True
+            du = key
+            if u < n:
+                pu = piS[u]
+                for e in range(indptr[u], indptr[u + 1]):
+                    j = indices[e]
+                    if finT[j]:
+                        continue
+                    rc = cost[e] + pu - piT[j]
+                    if rc < 0.0:
+                        rc = 0.0
+                    nd = du + rc
+                    if nd < dT[j]:
+                        if dT[j] == INF:
+                            touched[nt] = nS + j
+                            nt += 1
+                        dT[j] = nd
+                        predT[j] = u
+                        predC[j] = cost[e]
+                        size = _hpush(hk, hv, size, nd, nS + j)
+                if not finT[m]:
+                    rc = dA[u] + pu - piT[m]
+                    if rc < 0.0:
+                        rc = 0.0
+                    nd = du + rc
+                    if nd < dT[m]:
+                        if dT[m] == INF:
+                            touched[nt] = nS + m
+                            nt += 1
+                        dT[m] = nd
+                        predT[m] = u
+                        predC[m] = dA[u]
+                        size = _hpush(hk, hv, size, nd, nS + m)
+            else:  # DS
+                pu = piS[n]
+                for j in range(m):
+                    if finT[j]:
+                        continue
+                    rc = dB[j] + pu - piT[j]
+                    if rc < 0.0:
+                        rc = 0.0
+                    nd = du + rc
+                    if nd < dT[j]:
+                        if dT[j] == INF:
+                            touched[nt] = nS + j
+                            nt += 1
+                        dT[j] = nd
+                        predT[j] = n
+                        predC[j] = dB[j]
+                        size = _hpush(hk, hv, size, nd, nS + j)
+                if not finT[m]:
+                    rc = pu - piT[m]
+                    if rc < 0.0:
+                        rc = 0.0
+                    nd = du + rc
+                    if nd < dT[m]:
+                        if dT[m] == INF:
+                            touched[nt] = nS + m
+                            nt += 1
+                        dT[m] = nd
+                        predT[m] = n
+                        predC[m] = 0.0
+                        size = _hpush(hk, hv, size, nd, nS + m)
+        else:
+            v = code - nS
+            if finT[v] or key > dT[v]:
+                continue
+            finT[v] = True
+            dv = key
+            if v < m:
+                if mateB[v] == -1:
+                    target = v
+                    D = dv
+                    break
+                u = mateB[v]
+                if finS[u]:
+                    continue
+                rc = -costB[v] + piT[v] - piS[u]
+                if rc < 0.0:
+                    rc = 0.0
+                nd = dv + rc
+                if nd < dS[u]:
+                    if dS[u] == INF:
+                        touched[nt] = u
+                        nt += 1
+                    dS[u] = nd
+                    predS[u] = v
+                    size = _hpush(hk, hv, size, nd, u)
+            else:  # DT
+                if defT > 0:
+                    target = m
+                    D = dv
+                    break
+                pv = piT[m]
+                for i in range(n):
+                    if mateA[i] != m or finS[i]:
+                        continue
+                    rc = -dA[i] + pv - piS[i]
+                    if rc < 0.0:
+                        rc = 0.0
+                    nd = dv + rc
+                    if nd < dS[i]:
+                        if dS[i] == INF:
+                            touched[nt] = i
+                            nt += 1
+                        dS[i] = nd
+                        predS[i] = m
+                        size = _hpush(hk, hv, size, nd, i)
+                if f > 0 and not finS[n]:
+                    rc = pv - piS[n]
+                    if rc < 0.0:
+                        rc = 0.0
+                    nd = dv + rc
+                    if nd < dS[n]:
+                        if dS[n] == INF:
+                            touched[nt] = n
+                            nt += 1
+                        dS[n] = nd
+                        predS[n] = m
+                        size = _hpush(hk, hv, size, nd, n)
+    return target, D, nt
+
+
+@njit(cache=True)
 def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm):
     """Solve on the candidate graph.  ``state = (mateA, mateB, costB, piS, piT, fbox)``
     is updated in place; with ``warm`` it must hold a flow that satisfies the reduced-cost
@@ -81,32 +255,7 @@ def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm):
     when it arrives inside a tuple, so the caller stores f itself."""
     mateA, mateB, costB, piS, piT, fbox = state
     if not warm:
-        mateA[:] = -1
-        mateB[:] = -1
-        piS[:] = 0.0
-        # column reduction: piT[v] = cheapest incoming arc, assign if source free
-        argB = np.full(m, n, np.int64)
-        for j in range(m):
-            piT[j] = dB[j]
-        for i in range(n):
-            for e in range(indptr[i], indptr[i + 1]):
-                j = indices[e]
-                if cost[e] < piT[j]:
-                    piT[j] = cost[e]
-                    argB[j] = i
-        piT[m] = 0.0  # DS -> DT costs 0 and every A_i -> DT costs >= 0
-        K = 0
-        for j in range(m):
-            s = argB[j]
-            if s == n:
-                mateB[j] = n
-                costB[j] = dB[j]
-                K += 1
-            elif mateA[s] == -1:
-                mateA[s] = j
-                mateB[j] = s
-                costB[j] = piT[j]
-        fbox[0] = min(m - K, n)
+        _column_reduction(n, m, indptr, indices, cost, dB, mateA, mateB, costB, piS, piT, fbox)
     f = fbox[0]
     K = 0
     for j in range(m):
@@ -144,141 +293,9 @@ def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm):
             s = n
         else:
             break
-        # ---------------- Dijkstra from source s ----------------
-        nt = 0
-        size = 0
-        dS[s] = 0.0
-        touched[nt] = s
-        nt += 1
-        size = _hpush(hk, hv, size, 0.0, s)
-        target = -1
-        D = 0.0
-        while size > 0:
-            key, code, size = _hpop(hk, hv, size)
-            if code < nS:
-                u = code
-                if finS[u] or key > dS[u]:
-                    continue
-                finS[u] = True
-                du = key
-                if u < n:
-                    pu = piS[u]
-                    for e in range(indptr[u], indptr[u + 1]):
-                        j = indices[e]
-                        if finT[j]:
-                            continue
-                        rc = cost[e] + pu - piT[j]
-                        if rc < 0.0:
-                            rc = 0.0
-                        nd = du + rc
-                        if nd < dT[j]:
-                            if dT[j] == INF:
-                                touched[nt] = nS + j
-                                nt += 1
-                            dT[j] = nd
-                            predT[j] = u
-                            predC[j] = cost[e]
-                            size = _hpush(hk, hv, size, nd, nS + j)
-                    if not finT[m]:
-                        rc = dA[u] + pu - piT[m]
-                        if rc < 0.0:
-                            rc = 0.0
-                        nd = du + rc
-                        if nd < dT[m]:
-                            if dT[m] == INF:
-                                touched[nt] = nS + m
-                                nt += 1
-                            dT[m] = nd
-                            predT[m] = u
-                            predC[m] = dA[u]
-                            size = _hpush(hk, hv, size, nd, nS + m)
-                else:  # DS
-                    pu = piS[n]
-                    for j in range(m):
-                        if finT[j]:
-                            continue
-                        rc = dB[j] + pu - piT[j]
-                        if rc < 0.0:
-                            rc = 0.0
-                        nd = du + rc
-                        if nd < dT[j]:
-                            if dT[j] == INF:
-                                touched[nt] = nS + j
-                                nt += 1
-                            dT[j] = nd
-                            predT[j] = n
-                            predC[j] = dB[j]
-                            size = _hpush(hk, hv, size, nd, nS + j)
-                    if not finT[m]:
-                        rc = pu - piT[m]
-                        if rc < 0.0:
-                            rc = 0.0
-                        nd = du + rc
-                        if nd < dT[m]:
-                            if dT[m] == INF:
-                                touched[nt] = nS + m
-                                nt += 1
-                            dT[m] = nd
-                            predT[m] = n
-                            predC[m] = 0.0
-                            size = _hpush(hk, hv, size, nd, nS + m)
-            else:
-                v = code - nS
-                if finT[v] or key > dT[v]:
-                    continue
-                finT[v] = True
-                dv = key
-                if v < m:
-                    if mateB[v] == -1:
-                        target = v
-                        D = dv
-                        break
-                    u = mateB[v]
-                    if finS[u]:
-                        continue
-                    rc = -costB[v] + piT[v] - piS[u]
-                    if rc < 0.0:
-                        rc = 0.0
-                    nd = dv + rc
-                    if nd < dS[u]:
-                        if dS[u] == INF:
-                            touched[nt] = u
-                            nt += 1
-                        dS[u] = nd
-                        predS[u] = v
-                        size = _hpush(hk, hv, size, nd, u)
-                else:  # DT
-                    if defT > 0:
-                        target = m
-                        D = dv
-                        break
-                    pv = piT[m]
-                    for i in range(n):
-                        if mateA[i] != m or finS[i]:
-                            continue
-                        rc = -dA[i] + pv - piS[i]
-                        if rc < 0.0:
-                            rc = 0.0
-                        nd = dv + rc
-                        if nd < dS[i]:
-                            if dS[i] == INF:
-                                touched[nt] = i
-                                nt += 1
-                            dS[i] = nd
-                            predS[i] = m
-                            size = _hpush(hk, hv, size, nd, i)
-                    if f > 0 and not finS[n]:
-                        rc = pv - piS[n]
-                        if rc < 0.0:
-                            rc = 0.0
-                        nd = dv + rc
-                        if nd < dS[n]:
-                            if dS[n] == INF:
-                                touched[nt] = n
-                                nt += 1
-                            dS[n] = nd
-                            predS[n] = m
-                            size = _hpush(hk, hv, size, nd, n)
+        target, D, nt = _shortest_path(s, n, m, nS, indptr, indices, cost, dA, dB, mateA,
+                                       mateB, costB, piS, piT, f, defT, dS, dT, finS, finT,
+                                       predS, predT, predC, touched, hk, hv)
         if target < 0:
             # cannot happen: the graph always contains the diagonal arcs
             raise RuntimeError("no augmenting path")
