@@ -67,8 +67,7 @@ def prepare_random(scene: Scene, threads: int | None = None, log=None, stop=None
     if checkpoint is not None:  # the prepared packing is kept until the run's own checkpoint
         checkpoint.save({"stage": len(protocol), "done": 0, "n_steps": 0})
     # the frictional stages start from this configuration with fresh forces and springs
-    return State(x=state.x, v=state.v, d=state.d, box=state.box, box0=state.box0,
-                 strain=state.strain, t=state.t, step=state.step)
+    return state.configuration(copy=False)
 
 
 def restart_state(path: str | Path, k: int = -1) -> tuple[State, dict]:

@@ -38,6 +38,14 @@ class State:
     def n(self) -> int:
         return self.x.shape[0]
 
+    def configuration(self, copy: bool = True) -> State:
+        """Positions, velocities, diameters, box and clock only: the start of a run with another
+        model, whose forces and springs are computed afresh (arrays copied unless `copy` is
+        False)."""
+        c = (lambda a: a.copy()) if copy else (lambda a: a)
+        return State(x=c(self.x), v=c(self.v), d=c(self.d), box=self.box, box0=self.box0,
+                     strain=self.strain, t=self.t, step=self.step)
+
     def phi(self) -> float:
         return float(np.sum(np.pi * self.d**3 / 6.0) / self.box**3)
 

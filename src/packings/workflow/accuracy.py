@@ -45,8 +45,7 @@ def _scene(mu=0.1, fraction=0.02, gamma_n=0.025, gamma_b=0.0025):
 
 
 def _copy(st: State) -> State:
-    return State(x=st.x.copy(), v=st.v.copy(), d=st.d.copy(), box=st.box, box0=st.box0,
-                 strain=st.strain, t=st.t, step=st.step)
+    return st.configuration()
 
 
 def prepared(n: int, seed: int, phi: float = 0.5, rate: float = 1e-3) -> State:
