@@ -353,3 +353,23 @@ def test_iter_frames_reads_each_frame_as_read_frame_does(tmp_path):
             assert np.array_equal(a["x"], b["x"]) and a["contacts"].equals(b["contacts"])
     with pytest.raises(IndexError, match="out of range"):
         list(iter_frames(run, [count]))
+
+
+def test_stop_signals_leave_no_file_descriptor_or_handler_behind():
+    import threading
+
+    from packings.dem.run import StopSignals
+
+    before = signal.getsignal(signal.SIGTERM)
+    fds = len(os.listdir("/proc/self/fd")) if os.path.isdir("/proc/self/fd") else None
+    for _ in range(20):
+        with StopSignals():
+            pass
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline and any(
+            t.name == "packings-stop-watchdog" for t in threading.enumerate()):
+        time.sleep(0.01)
+    assert not any(t.name == "packings-stop-watchdog" for t in threading.enumerate())
+    assert signal.getsignal(signal.SIGTERM) is before
+    if fds is not None:
+        assert len(os.listdir("/proc/self/fd")) == fds

@@ -130,6 +130,12 @@ class StopSignals:
                               "save; rerun to start again")
 
     def _watch(self, fd: int) -> None:
+        try:
+            self._wait_for_signal(fd)
+        finally:
+            os.close(fd)
+
+    def _wait_for_signal(self, fd: int) -> None:
         while True:
             try:
                 data = os.read(fd, 64)
@@ -160,10 +166,11 @@ class StopSignals:
         return self
 
     def __exit__(self, *exc):
-        self._done.set()
         if self._wakeup is not None:
             signal.set_wakeup_fd(self._wakeup)
-            os.close(self._pipe[1])  # the watchdog reads EOF and ends
+        self._done.set()
+        if self._wakeup is not None:
+            os.close(self._pipe[1])  # the watchdog reads EOF, closes its end and ends
             self._wakeup = None
         for sig, handler in self.previous.items():
             signal.signal(sig, handler)
