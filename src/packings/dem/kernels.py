@@ -49,7 +49,7 @@ from types import ModuleType
 
 from packings.dem import effects as fx
 
-KERNEL_API_VERSION = "9"
+KERNEL_API_VERSION = "10"
 
 
 def cache_dir() -> Path:
@@ -123,6 +123,7 @@ def _flat_indexing(line: str) -> str:
 # line in each of six arrays. Records are 128-byte aligned; `pack`/`unpack` copy in and out.
 RECORD = 16
 RECORD_FIELDS = {"x": 0, "rad": 3, "v": 4, "w": 7, "force": 10, "torque": 13}
+_REC_NAMES = {"x": "X", "rad": "RAD", "v": "V", "w": "W", "force": "F", "torque": "T"}
 # list entries between the prefetch of a partner record and its use (measured at N = 262144:
 # 0 -> 201 ns per particle-step, 8 -> 171, 16-48 -> 168-175, 64 -> 174)
 PREFETCH_AHEAD = 32
@@ -244,6 +245,8 @@ def _header(g: _Spec) -> list[str]:
     L.append(f"HISTORY = {history}")
     L.append("# unsigned indices: no negative-index wrap-around code in the hot loops")
     L.append("; ".join(f"U{c} = np.uint64({c})" for c in range(RECORD + 1)))
+    L.append("# slots of the record fields")
+    L.append("; ".join(f"REC_{_REC_NAMES[f]} = np.uint64({o})" for f, o in RECORD_FIELDS.items()))
     L.append(f"PREFETCH_AHEAD = {PREFETCH_AHEAD}")
     L.append(f"GATHER_AHEAD = {GATHER_AHEAD}")
     L.append("")
@@ -455,37 +458,7 @@ def _finish(g: _Spec, scatter: bool) -> list[str]:
     return F
 
 
-def _kick(g: _Spec) -> list[str]:
-    """One particle: first half kick, drift, remap, wrap, drift since the list build."""
-    rotation = g.rotation
-    K: list[str] = []  # one particle: first half kick, drift, remap, wrap, drift since list build
-    K.append("i = np.uint64(i0); i3 = i * U3")
-    K.append("c = half_dt * inv_m[i]")
-    K.append("d2 = 0.0")
-    for a in range(3):
-        K.append(f"va = v[i, {a}] + c * force[i, {a}]")
-        K.append(f"v[i, {a}] = va")
-        K.append(f"xa = (x[i, {a}] + va * dt) * scale")
-        K.append("if xa >= box_new or xa < 0.0:")
-        K.append("    xa = xa - box_new if xa >= box_new else xa + box_new")
-        K.append("    if xa >= box_new or xa < 0.0:  # more than a box in one step")
-        K.append("        xa -= box_new * math.floor(xa * inv_box)")
-        K.append("        xa = 0.0 if xa >= box_new else xa")
-        K.append(f"x[i, {a}] = xa")
-        K.append(f"ds = xa * inv_box - sref[i, {a}]")
-        K.append("ds = ds - 1.0 if ds >= 0.5 else (ds + 1.0 if ds < -0.5 else ds)")
-        K.append("d2 += ds * ds")
-    K.append("disp2[i] = d2")
-    if rotation:
-        K.append("c = half_dt * inv_i[i]")
-        K.append("w[i, 0] += c * torque[i, 0]")
-        K.append("w[i, 1] += c * torque[i, 1]")
-        K.append("w[i, 2] += c * torque[i, 2]")
-    return K
-
-
-def _separate_passes(g: _Spec, R: list[str], F: list[str], K: list[str],
-                     pair_views: str) -> list[str]:
+def _separate_passes(g: _Spec, R: list[str], F: list[str], pair_views: str) -> list[str]:
     opts, prange, unpack = g.opts, g.prange, g.unpack
     L: list[str] = []
     L.append(f"@nb.njit({opts}, fastmath={{'contract'}})")
@@ -518,31 +491,12 @@ def _separate_passes(g: _Spec, R: list[str], F: list[str], K: list[str],
     L.append("        for i0 in range(pblocks[b], pblocks[b + 1]):")
     _emit(L, tuple(F), 12)
     L.append("")
-    L.append(f"@nb.njit({opts})")
-    L.append(
-        "def kick_drift(x, v, w, inv_m, inv_i, force, torque, dt, scale, box_new, sref, disp2, "
-        "pblocks, bmax):"
-    )
-    L.append('    """v += dt/2 a; x += v dt; x *= scale (affine); wrap; squared scaled drift, and')
-    L.append('    its largest value per particle block (bmax)."""')
-    L.append("    half_dt = 0.5 * dt")
-    L.append("    inv_box = 1.0 / box_new")
-    L.append(_flat_views("x", "v", "w", "force", "torque", "sref"))
-    L.append(f"    for b in {prange}(pblocks.shape[0] - 1):")
-    L.append("        worst = 0.0")
-    L.append("        for i0 in range(pblocks[b], pblocks[b + 1]):")
-    _emit(L, tuple(K), 12)
-    L.append("            worst = d2 if d2 > worst else worst")
-    L.append("        bmax[b] = worst")
-    L.append("")
-
     return L
 
 
-def _sweep_units(g: _Spec, RP: list[str], FP: list[str], KP: list[str]) -> list[str]:
+def _sweep_units(g: _Spec, RP: list[str], FP: list[str]) -> list[str]:
     """The units of the fused sweep, on the record array P."""
-    opts, prange, unpack = g.opts, g.prange, g.unpack
-    rotation, unit_opts, pair_opts = g.rotation, g.unit_opts, g.pair_opts
+    unpack, unit_opts, pair_opts = g.unpack, g.unit_opts, g.pair_opts
     L: list[str] = []
     L.append(f"@nb.njit({pair_opts})")
     L.append(
@@ -565,56 +519,6 @@ def _sweep_units(g: _Spec, RP: list[str], FP: list[str], KP: list[str]) -> list[
     _emit(L, tuple(unpack), 4)
     _emit(L, tuple(FP), 4)
     L.append("")
-    L.append(f"@nb.njit({unit_opts})")
-    L.append("def kick_drift_one(i0, P, inv_m, inv_i, dt, scale, box_new, sreff, disp2):")
-    L.append('    """kick_drift for particle i0."""')
-    L.append("    half_dt = 0.5 * dt")
-    L.append("    inv_box = 1.0 / box_new")
-    _emit(L, tuple(KP), 4)
-    L.append("")
-    L.append(f"@nb.njit({unit_opts})")
-    L.append("def clear_one(i0, P):")
-    L.append('    """Zero force (and torque) of a scatter target once it has moved on."""')
-    C = ["i = np.uint64(i0); i3 = i * U3", "force[i, 0] = 0.0; force[i, 1] = 0.0; force[i, 2] = 0.0"]
-    if rotation:
-        C.append("torque[i, 0] = 0.0; torque[i, 1] = 0.0; torque[i, 2] = 0.0")
-    _emit(L, tuple(_record_indexing(c) for c in C), 4)
-    L.append("")
-    L.append(f"@nb.njit({opts})")
-    L.append("def kick_drift_all(P, inv_m, inv_i, dt, scale, box_new, sref, disp2, ready):")
-    L.append('    """kick_drift on the records; then the forces the next sweep scatters into are')
-    L.append('    cleared."""')
-    L.append("    sreff = sref.reshape(-1)")
-    L.append(f"    for i in {prange}(disp2.shape[0]):")
-    L.append("        kick_drift_one(i, P, inv_m, inv_i, dt, scale, box_new, sreff, disp2)")
-    L.append("        if ready[i]:")
-    L.append("            clear_one(i, P)")
-    L.append("")
-    return L
-
-
-def _records(g: _Spec) -> list[str]:
-    """Record <-> arrays, once per compiled call."""
-    opts, prange, rotation = g.opts, g.prange, g.rotation
-    L: list[str] = []
-    fields = ["x", "v"] + (["w", "torque"] if rotation else []) + ["force"]
-    L.append(f"@nb.njit({opts})")
-    L.append("def pack(P, x, v, w, rad, force, torque):")
-    L.append(f"    for i0 in {prange}(x.shape[0]):")
-    L.append(f"        i = np.uint64(i0); iR = i * U{RECORD}")
-    for name in fields:
-        for c in range(3):
-            L.append(f"        P[iR + U{RECORD_FIELDS[name] + c}] = {name}[i0, {c}]")
-    L.append(f"        P[iR + U{RECORD_FIELDS['rad']}] = rad[i0]")
-    L.append("")
-    L.append(f"@nb.njit({opts})")
-    L.append("def unpack(P, x, v, w, force, torque):")
-    L.append(f"    for i0 in {prange}(x.shape[0]):")
-    L.append(f"        i = np.uint64(i0); iR = i * U{RECORD}")
-    for name in fields:
-        for c in range(3):
-            L.append(f"        {name}[i0, {c}] = P[iR + U{RECORD_FIELDS[name] + c}]")
-    L.append("")
     return L
 
 
@@ -625,9 +529,8 @@ def _schedule(g: _Spec) -> list[str]:
     lines = text.splitlines()
     while lines and lines[0].startswith("#"):
         lines.pop(0)
-    o = RECORD_FIELDS["v"]
-    return "\n".join(lines).format(opts=g.opts, prange=g.prange, record=RECORD, v0=o,
-                                   v1=o + 1, v2=o + 2).split("\n")
+    return "\n".join(lines).format(opts=g.opts, unit_opts=g.unit_opts, prange=g.prange,
+                                   record=RECORD).split("\n")
 
 
 def generate_source(chosen: dict[str, str], parallel: bool = True,
@@ -641,7 +544,6 @@ def generate_source(chosen: dict[str, str], parallel: bool = True,
     rotation, history, split_rows = g.rotation, g.history, g.split_rows
     R, F = _pair_row(g, False), _finish(g, False)
     RS, FS = _pair_row(g, True), _finish(g, True)
-    K = _kick(g)
     RP = [_flat_indexing(_record_indexing(line)) for line in RS]
     # ask for the record of the partner PREFETCH_AHEAD entries on (rows are consecutive in k)
     ahead = [
@@ -654,7 +556,6 @@ def generate_source(chosen: dict[str, str], parallel: bool = True,
         ahead.append("prefetch(histf, np.uint64(kp) * U3)")
     RP = _place_prefetch(RP, ahead)
     FP = [_flat_indexing(_record_indexing(line)) for line in FS]
-    KP = [_flat_indexing(_record_indexing(line)) for line in K]
     R = [_flat_indexing(line) for line in R]
     # the separate pair pass asks for the partner's position, velocity (and spin) as far ahead
     R = _place_prefetch(R, [
@@ -664,12 +565,10 @@ def generate_source(chosen: dict[str, str], parallel: bool = True,
         "prefetch(xf, jp); prefetch(vf, jp)" + ("; prefetch(wf, jp)" if rotation else ""),
     ])
     F = [_flat_indexing(line) for line in F]
-    K = [_flat_indexing(line) for line in K]
     pair_views = _flat_views("x", "v", "w", "hist", "fpair", "tpj", "force", "torque")
     L = _header(g)
-    L += _separate_passes(g, R, F, K, pair_views)
-    L += _sweep_units(g, RP, FP, KP)
-    L += _records(g)
+    L += _separate_passes(g, R, F, pair_views)
+    L += _sweep_units(g, RP, FP)
     L += _schedule(g)
     source = "\n".join(L) + "\n"
     if not split_rows:  # the plain loop reads neither csplit nor canon: no such arguments
