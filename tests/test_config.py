@@ -8,6 +8,7 @@ import pytest
 import yaml
 
 from packings.config import ConfigError, validate
+from packings.workflow.preset import load_preset, preset_schema
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA = ROOT / "workflow/schemas/config.schema.yaml"
@@ -20,14 +21,28 @@ PRESETS = [
 
 @pytest.mark.parametrize("preset", PRESETS, ids=lambda p: p.name)
 def test_presets_are_valid_and_distinct(preset):
-    merged = yaml.safe_load((ROOT / "config.yaml").read_text())
-    for key, value in yaml.safe_load(preset.read_text()).items():
-        if isinstance(value, dict):
-            merged.setdefault(key, {}).update(value)
-        else:
-            merged[key] = value
-    cfg = validate(merged, SCHEMA)
+    cfg = load_preset(preset, base=ROOT / "config.yaml")
     assert cfg["preset"] == {"config.yaml": "default"}.get(preset.name, preset.stem)
+
+
+def test_the_packaged_schema_is_the_workflow_schema():
+    """The package carries the schema (an installed package has no checkout); the workflow's
+    path is a link to it, not a second copy that could drift."""
+    assert preset_schema() == yaml.safe_load(SCHEMA.read_text())
+
+
+def test_a_configfile_is_merged_over_the_base_and_validated(tmp_path):
+    base = tmp_path / "config.yaml"
+    base.write_text("preset: mine\nparticles: {count: 300, seed_unused: 1}\n")
+    with pytest.raises(ConfigError, match="seed_unused"):
+        load_preset(None, base=base)
+    base.write_text("preset: mine\nparticles: {count: 300}\nmu: [0.0, 0.1]\n")
+    over = tmp_path / "over.yaml"
+    over.write_text("particles: {count: 500}\n")
+    cfg = load_preset(over, base=base)
+    assert cfg["particles"]["count"] == 500 and cfg["mu"] == [0.0, 0.1]
+    assert cfg["contact"]["gamma_n"] == 0.025  # the schema's defaults filled in
+    assert load_preset(None, base=tmp_path / "absent.yaml")["preset"] == "default"
 
 
 def test_defaults_filled():

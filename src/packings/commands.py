@@ -64,28 +64,10 @@ def _export(args) -> int:
 
 
 def _estimate(args) -> int:
-    from importlib import resources
-    from pathlib import Path
-
-    import yaml
-
-    from packings.config import validate
     from packings.workflow.cost import format_estimate
+    from packings.workflow.preset import load_preset
 
-    # the preset schema is package data; the default preset is the checkout's config.yaml
-    # where the command runs in one (else the schema's defaults, which are that preset)
-    schema = yaml.safe_load(resources.files("packings").joinpath(
-        "schemas/config.schema.yaml").read_text())
-    base = Path.cwd() / "config.yaml"
-    config = yaml.safe_load(base.read_text()) if base.exists() else {}
-    if args.configfile:
-        for key, value in (yaml.safe_load(Path(args.configfile).read_text()) or {}).items():
-            if isinstance(value, dict) and isinstance(config.get(key), dict):
-                config[key].update(value)
-            else:
-                config[key] = value
-    print(format_estimate(validate(config, schema, what=str(args.configfile or base)),
-                          cores=args.cores))
+    print(format_estimate(load_preset(args.configfile), cores=args.cores))
     return 0
 
 

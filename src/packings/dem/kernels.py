@@ -42,6 +42,7 @@ import importlib.util
 import os
 import re
 import sys
+from collections import namedtuple
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -49,7 +50,7 @@ from types import ModuleType
 
 from packings.dem import effects as fx
 
-KERNEL_API_VERSION = "10"
+KERNEL_API_VERSION = "11"
 
 
 def cache_dir() -> Path:
@@ -57,6 +58,17 @@ def cache_dir() -> Path:
     if root:
         return Path(root)
     return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "packings" / "kernels"
+
+
+# The arrays `advance` works on, in three named bundles (one compiled call per ~0.5 s or per
+# list rebuild: a namedtuple costs ~3 us more to dispatch than positional arrays, and nothing
+# inside compiled code). Particles: per-particle state and the fused sweep's records;
+# NeighbourRows: the half list, its reverse index, springs and per-pair results; WorkPlan: how
+# rows and particles are split into blocks and chunks (performance only).
+Particles = namedtuple("Particles", "x v w rad mass inv_m inv_i force torque sref disp2 records")
+NeighbourRows = namedtuple("NeighbourRows",
+                           "nstart nj csplit canon rstart rk hist slide fpair tpj virp")
+WorkPlan = namedtuple("WorkPlan", "blocks pblocks bmax chunks sblocks ready late")
 
 
 @dataclass(frozen=True)
@@ -573,7 +585,7 @@ def generate_source(chosen: dict[str, str], parallel: bool = True,
     source = "\n".join(L) + "\n"
     if not split_rows:  # the plain loop reads neither csplit nor canon: no such arguments
         source = source.replace("nj, csplit, canon,", "nj,")
-        assert "csplit" not in source and "canon" not in source
+        assert "csplit," not in source and "canon," not in source
     return source, g.params
 
 
@@ -622,4 +634,5 @@ def describe(chosen: dict[str, str]) -> str:
     return ", ".join(active)
 
 
-__all__ = ["KernelSet", "compile_kernels", "generate_source", "describe", "cache_dir"]
+__all__ = ["KernelSet", "compile_kernels", "generate_source", "describe", "cache_dir",
+           "Particles", "NeighbourRows", "WorkPlan"]

@@ -10,7 +10,7 @@ import numpy as np
 
 from packings.dem import effects as fx
 from packings.dem import neighbors as nbr
-from packings.dem.kernels import RECORD, compile_kernels
+from packings.dem.kernels import RECORD, NeighbourRows, Particles, WorkPlan, compile_kernels
 from packings.dem.observables import MAX_RELATIVE_OVERLAP, contact_stats, contact_table, load_springs
 from packings.dem.plan import balanced_blocks, particle_blocks, sweep_plan, use_split_rows, use_sweep
 from packings.dem.runtime import check_threading_layer, choose_threads
@@ -165,6 +165,19 @@ class Simulation:
             self.records = buf[skip:skip + want]
         return self.records
 
+    def _particles(self) -> Particles:
+        st = self.state
+        return Particles(st.x, st.v, self.w, self.rad, self.mass, self.inv_m, self.inv_i,
+                         self.force, self.torque, self.sref, self.disp2, self._records())
+
+    def _rows(self) -> NeighbourRows:
+        return NeighbourRows(self.nstart, self.nj, self.csplit, self.canon, self.rstart, self.rk,
+                             self.hist, self.slide, self.fpair, self.tpj, self.virp)
+
+    def _work_plan(self) -> WorkPlan:
+        return WorkPlan(self.blocks, self.pblocks, self.bmax, self.chunks, self.sblocks,
+                        self.ready, self.late)
+
     def _list_valid(self) -> bool:
         st = self.state
         moved = st.box * math.sqrt(float(self.disp2.max())) if st.n else 0.0
@@ -194,12 +207,8 @@ class Simulation:
         done = 0
         while done < nsteps:
             n_done, status = k.advance(
-                nsteps - done, erate, p_target, self.clock, self.state.x, self.state.v, self.w,
-                self.rad, self.mass, self.inv_m, self.inv_i, self.force, self.torque, self.sref,
-                self.disp2, self.fused, self._records(), self.blocks, self.chunks, self.sblocks,
-                self.ready, self.late, self.nstart, self.nj, *k.row_args(self.csplit, self.canon),
-                self.rstart, self.rk, self.hist, self.slide, self.fpair, self.tpj, self.virp,
-                self.prm, self.dt, self.d_max, self.skin_eff, self.pblocks, self.bmax)
+                nsteps - done, erate, p_target, self.clock, self.fused, self._particles(),
+                self._rows(), self._work_plan(), self.prm, self.dt, self.d_max, self.skin_eff)
             done += n_done
             self._sync_state()
             if status == 1:  # the list expired before this step's forces: rebuild, then forces
