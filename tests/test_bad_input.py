@@ -89,5 +89,6 @@ def test_full_disk_keeps_earlier_result(pair, monkeypatch):
         raise OSError(errno.ENOSPC, "No space left on device")
 
     monkeypatch.setattr(io.HDF5Sink, "frame", full)
-    assert main(["simulate", str(pair / "pair.yaml"), "-o", str(out), "-q"]) == 2
+    assert main(["simulate", str(pair / "pair.yaml"), "-o", str(out), "-q", "--force"]) == 2
     assert out.read_bytes() == before  # the earlier result is untouched
+    assert not (pair / "run.h5.part").exists()  # and the failed run left nothing

@@ -23,7 +23,8 @@ def test_version_and_help(capsys):
         main(["--version"])
     assert e.value.code == 0
     assert "packings" in capsys.readouterr().out
-    assert main([]) == 0
+    assert main([]) == 2  # no command: the help, as a usage error
+    assert "usage: packings" in capsys.readouterr().err
 
 
 def test_pair_scene_runs_as_is(tmp_path, capsys):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from packings import __version__
@@ -27,12 +28,19 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
-        parser.print_help()
-        return 0
+        parser.print_help(sys.stderr)
+        return 2  # a command is required (usage error, as argparse's own)
     from packings.dem.engine import Interrupted, NumericalError
 
     try:
-        return int(args.func(args) or 0)
+        rc = int(args.func(args) or 0)
+        sys.stdout.flush()  # a closed pipe shows here, not at exit
+        return rc
+    except BrokenPipeError:
+        # the reader stopped (`packings inspect RUN.h5 | head -2`): nothing more to say
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0
     except Interrupted as exc:
         print(f"packings {args.command}: interrupted: {exc}", file=sys.stderr)
         return 75  # EX_TEMPFAIL: rerun the same command to continue from the checkpoint

@@ -49,6 +49,18 @@ def describe(error: jsonschema.ValidationError, schema: Mapping, what: str) -> s
         return f"{what}: unknown key {names}{where} (allowed: {', '.join(allowed)})"
     if rule == "required":
         return f"{what}: {error.message} at '{key}'"
+    if rule in ("minProperties", "maxProperties") and isinstance(value, Mapping):
+        allowed = _subschema_keys(error)
+        got = ", ".join(map(str, value)) or "none"
+        lo, hi = error.schema.get("minProperties"), error.schema.get("maxProperties")
+        if lo == hi:
+            count = "exactly one" if lo == 1 else f"exactly {lo}"
+        else:
+            count = f"at least {lo}" if rule == "minProperties" else f"at most {hi}"
+        return f"{what}: key '{key}' takes {count} of {', '.join(allowed)} (got {got})"
+    if rule == "type" and isinstance(value, str) and _reads_as_number(value):
+        return (f"{what}: key '{key}' has value {value!r}, which YAML reads as text (YAML 1.1 "
+                f"wants a decimal point in the mantissa); write {_as_yaml_float(value)}")
     bound = error.validator_value
     allowed = {
         "minimum": f">= {bound}",
@@ -62,6 +74,44 @@ def describe(error: jsonschema.ValidationError, schema: Mapping, what: str) -> s
         "pattern": f"matching {bound}",
     }.get(rule, error.message)
     return f"{what}: key '{key}' has value {value!r}; allowed: {allowed}"
+
+
+def _reads_as_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _as_yaml_float(text: str) -> str:
+    """'1e-5' -> '1.0e-5', the spelling PyYAML reads as a number."""
+    mantissa, _, exponent = text.lower().partition("e")
+    if "." not in mantissa:
+        mantissa += ".0"
+    return f"{mantissa}e{exponent}" if exponent else mantissa
+
+
+def load_yaml(path: str | Path, what: str) -> Any:
+    """A YAML file's content; a syntax error is one line with the file, line and column."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ConfigError(f"{what}: file not found: {path}") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark else str(path)
+        problem = exc.problem or exc.context or "syntax error"
+        if exc.problem and exc.context and exc.context_mark is not None:
+            # where the unclosed bracket or block began, often lines before the problem mark
+            c = exc.context_mark
+            problem += f" ({exc.context} at line {c.line + 1}, column {c.column + 1})"
+        raise ConfigError(f"{where}: not valid YAML: {problem}") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML: {exc}") from None
 
 
 def _fill_defaults(instance: Any, schema: Mapping) -> None:

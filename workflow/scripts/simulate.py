@@ -36,5 +36,7 @@ scene_path.write_text(yaml.safe_dump(scene, sort_keys=False))
 
 with open(sm.log[0], "w") as log:
     sys.stderr = log
-    summary = simulate(scene_path, out, threads=int(sm.threads), log=log)
+    # Snakemake decides what is stale (it removed the output before this job): a checkpoint
+    # of an earlier config's scene is discarded, one of this scene's is continued
+    summary = simulate(scene_path, out, threads=int(sm.threads), log=log, force=True)
     print(f"summary: {summary}", file=log)

@@ -36,7 +36,7 @@ from packings.dem.plan import (
     use_split_rows,
     use_sweep,
 )
-from packings.dem.protocol import Interrupted, Progress, run_protocol
+from packings.dem.protocol import Interrupted, Progress, check_protocol, run_protocol
 from packings.dem.simulation import Simulation
 from packings.dem.state import MemorySink, NumericalError, Sink, State
 
@@ -44,6 +44,7 @@ __all__ = [
     "LATE_FINISH_WEIGHT", "MAX_RELATIVE_OVERLAP", "PAIR_BLOCKS", "SERIES_COLUMNS",
     "SPLIT_ROWS_MIN_PARTICLES", "SWEEP_BLOCK", "SWEEP_MIN_PARTICLES",
     "SWEEP_MIN_PARTICLES_ONE_THREAD", "Interrupted", "MemorySink", "NumericalError", "Progress",
-    "Simulation", "Sink", "State", "balanced_blocks", "contact_stats", "contact_table",
-    "load_springs", "particle_blocks", "run_protocol", "sweep_plan", "use_split_rows", "use_sweep",
+    "Simulation", "Sink", "State", "balanced_blocks", "check_protocol", "contact_stats",
+    "contact_table", "load_springs", "particle_blocks", "run_protocol", "sweep_plan",
+    "use_split_rows", "use_sweep",
 ]

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import yaml
 
+from packings.config import ConfigError
 from packings.dem import effects as fx
 from packings.dem.engine import (
     SERIES_COLUMNS,
@@ -21,6 +22,7 @@ from packings.dem.engine import (
     Progress,
     Simulation,
     State,
+    check_protocol,
     run_protocol,
 )
 from packings.dem.kernels import describe
@@ -60,7 +62,7 @@ def prepare_random(scene: Scene, threads: int | None = None, log=None, stop=None
         print(f"preparing: frictionless compression to phi = {float(init['phi'])}", file=log,
               flush=True)
     summary = run_protocol(sim, protocol, {}, None, Progress(enabled=log is not None,
-                                                             stream=log),
+                                                             stream=log, label="preparation"),
                            resume=position, checkpoint=checkpoint)
     if log is not None:
         print(f"prepared phi = {state.phi():.5f} in {summary['steps']} steps", file=log)
@@ -81,8 +83,18 @@ def restart_state(path: str | Path, k: int = -1) -> tuple[State, dict]:
 def initial_state(scene: Scene, threads: int | None = None, log=None, stop=None,
                   checkpoint=None, resume: tuple | None = None) -> State:
     init = scene.raw["initial"]
+    for key in ("file", "restart"):
+        if key in init and not scene.resolve_path(init[key]).is_file():
+            raise ConfigError(f"key 'initial.{key}': no such file {init[key]!r} (looked for "
+                              f"{scene.resolve_path(init[key])})")
     if "file" in init:
-        return state_from_csv(scene.resolve_path(init["file"]), float(scene.raw["box"]["length"]))
+        state = state_from_csv(scene.resolve_path(init["file"]), float(scene.raw["box"]["length"]))
+        count = scene.raw.get("particles", {}).get("count")
+        if count is not None and int(count) != state.n:
+            raise ConfigError(f"key 'particles.count' = {count} but initial.file "
+                              f"{init['file']!r} has {state.n} particles; give the file's count "
+                              "or leave particles.count out")
+        return state
     if "restart" in init:
         state, stored_effects = restart_state(scene.resolve_path(init["restart"]),
                                               int(init.get("frame", -1)))
@@ -219,13 +231,20 @@ def scene_digest(scene: Scene) -> str:
 
 
 def simulate(scene: Scene | str | Path, output: str | Path | None = None,
-             threads: int | None = None, progress: bool = True, log=None):
+             threads: int | None = None, progress: bool = True, log=None, force: bool = False):
     """Run `scene`; write `output` (HDF5) or return a MemorySink when output is None.
 
     With an output file the run checkpoints itself (every output.checkpoint_every_s seconds of
     wall time, at the end of a random-start preparation, and on SIGTERM/SIGINT, which end the
     run with Interrupted within seconds); running the same scene to the same output again
-    continues from the last checkpoint and yields the same data bit for bit."""
+    continues from the last checkpoint and yields the same data bit for bit.
+
+    Nothing is lost silently: a finished `output`, or the checkpoint of an interrupted run of
+    another scene, is refused (ConfigError naming it) unless `force`; a finished output is then
+    replaced only when the new run completes. Everything that can be checked before the run
+    (the output path, the initial state, the protocol's stop conditions) is checked before the
+    output is opened, and a run that fails leaves no partial file (an interrupted one keeps its
+    checkpoint and partial file to continue from)."""
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
     check_threading_layer()
@@ -233,8 +252,10 @@ def simulate(scene: Scene | str | Path, output: str | Path | None = None,
     threads = threads or scene.raw.get("threads")
     if output is None:
         return _simulate_in_memory(scene, threads, log)
+    output = Path(output)
+    _check_output(output, scene, force)
     with StopSignals(log=log) as stop:
-        return _simulate_to_file(scene, Path(output), threads, log, stop)
+        return _simulate_to_file(scene, output, threads, log, stop, force)
 
 
 def _simulate_in_memory(scene: Scene, threads, log) -> MemorySink:
@@ -262,7 +283,7 @@ def _meta(scene: Scene, sim: Simulation) -> dict:
 
 def _progress(scene: Scene, log) -> Progress:
     return Progress(every_s=float(scene.output.get("progress_every_s", 10.0)),
-                    enabled=log is not None, stream=log)
+                    enabled=log is not None, stream=log, label="run")
 
 
 def _print_start(sim: Simulation, log) -> None:
@@ -281,7 +302,7 @@ def _print_done(summary: dict, log) -> None:
               f"{summary['particle_steps_per_s']:.3g} particle-steps/s", file=log, flush=True)
 
 
-def _read_resume(ckpt: Path, part: Path, digest: str, log):
+def _read_resume(ckpt: Path, part: Path, digest: str, log, force: bool = False):
     """(state, position, counters) of a checkpoint this scene can continue from, else None."""
     from packings.io import read_checkpoint
 
@@ -290,8 +311,11 @@ def _read_resume(ckpt: Path, part: Path, digest: str, log):
     saved, position, counters, stored = read_checkpoint(ckpt)
     state = state_from_checkpoint(saved)
     if stored != digest:
+        if not force:
+            raise ConfigError(f"{ckpt} holds an interrupted run of another scene: rerun that "
+                              "scene to finish it, or use --force to discard it")
         if log is not None:
-            print(f"ignoring {ckpt}: it belongs to another scene", file=log)
+            print(f"discarding {ckpt}: it belongs to another scene (--force)", file=log)
         return None
     if not position.get("preparation") and not part.exists():
         return None
@@ -301,14 +325,44 @@ def _read_resume(ckpt: Path, part: Path, digest: str, log):
     return state, position, counters
 
 
-def _simulate_to_file(scene: Scene, output: Path, threads, log, stop: StopSignals) -> dict:
+def _check_output(output: Path, scene: Scene, force: bool) -> None:
+    """Refuse an output path that cannot be written, or that holds a finished run (unless
+    `force`), before anything is computed."""
+    from packings.io import RunFileError, read_meta
+
+    if output.is_dir():
+        raise ConfigError(f"output {output} is a folder; name a run file, e.g. {output / 'run.h5'}")
+    for parent in (output.parent, *output.parent.parents):
+        if parent.exists():
+            if not parent.is_dir():
+                raise ConfigError(f"output {output}: {parent} is a file, not a folder")
+            if not os.access(parent, os.W_OK | os.X_OK):
+                raise ConfigError(f"output {output}: folder {parent} is not writable")
+            break
+    if not output.exists() or force:
+        return
+    try:
+        stored = yaml.safe_load(read_meta(output).get("scene", "")) or {}
+    except (RunFileError, OSError, yaml.YAMLError):
+        raise ConfigError(f"output {output} exists and is not a packings run file; remove it "
+                          "or use --force to replace it") from None
+    if stored == scene.raw:
+        raise ConfigError(f"output {output} already holds a finished run of this scene; use "
+                          "--force to run it again (replaced only when the new run completes)")
+    keys = sorted(k for k in set(stored) | set(scene.raw) if stored.get(k) != scene.raw.get(k))
+    raise ConfigError(f"output {output} holds a run of another scene (it differs in "
+                      f"{', '.join(keys)}); choose another output or use --force to replace it")
+
+
+def _simulate_to_file(scene: Scene, output: Path, threads, log, stop: StopSignals,
+                      force: bool = False) -> dict:
     from packings.io import HDF5Sink
 
     digest = scene_digest(scene)
     ckpt = output.with_name(output.name + ".ckpt")
     part = output.with_name(output.name + ".part")
     every = float(scene.output.get("checkpoint_every_s", 300.0))
-    found = _read_resume(ckpt, part, digest, log)
+    found = _read_resume(ckpt, part, digest, log, force)
     resume = None
     if found is not None and not found[1].get("preparation"):
         state, position, counters = found
@@ -322,6 +376,9 @@ def _simulate_to_file(scene: Scene, output: Path, threads, log, stop: StopSignal
         # prepared packing, if any, is on disk)
         stop.armed = False
     sim = Simulation(scene, state, threads=threads)
+    if resume is None:  # checked before the output is opened (a resumed run passed them)
+        sim.check_initial_overlaps()
+        check_protocol(sim, scene.protocol)
     _print_start(sim, log)
     sink = HDF5Sink(output, SERIES_COLUMNS)
     try:
@@ -336,8 +393,12 @@ def _simulate_to_file(scene: Scene, output: Path, threads, log, stop: StopSignal
                               "continue")
         summary = run_protocol(sim, scene.protocol, scene.output, sink, _progress(scene, log),
                                resume=resume[0] if resume else None, checkpoint=saver)
-    except BaseException:
+    except (Interrupted, KeyboardInterrupt, SystemExit):
         sink.close(complete=False)  # keeps RUN.h5.part, readable up to its last frame
+        raise
+    except BaseException:
+        sink.close(complete=False)
+        part.unlink(missing_ok=True)  # a failed run is no result, partial or not
         raise
     sink.close({k: v for k, v in summary.items() if k != "effects"})
     for leftover in (ckpt, ckpt.with_name(ckpt.name + ".prev")):

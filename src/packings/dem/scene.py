@@ -10,7 +10,7 @@ from typing import Any
 
 import yaml
 
-from packings.config import ConfigError, validate
+from packings.config import ConfigError, load_yaml, validate
 from packings.dem import effects as fx
 
 # Explicit velocity Verlet on a linear spring is stable for dt < 2/omega, i.e. dt/t_c < 2/pi for a
@@ -104,10 +104,7 @@ def load_scene(source: str | Path | dict, base_dir: str | Path | None = None) ->
         path = Path(source)
         if not path.exists():
             raise FileNotFoundError(f"scene file not found: {path}")
-        try:
-            raw = yaml.safe_load(path.read_text())
-        except yaml.YAMLError as exc:
-            raise ConfigError(f"scene {path}: not valid YAML ({exc.__class__.__name__})") from None
+        raw = load_yaml(path, f"scene {path}")
         base = Path(base_dir) if base_dir else path.parent
         where = f"scene {path}"
     if not isinstance(raw, dict):

@@ -266,6 +266,16 @@ class Simulation:
             "rattler_fraction": phi_r, "p_slide": p_slide, "max_overlap": max_ov,
         }
 
+    def check_initial_overlaps(self) -> None:
+        """NumericalError naming the pair if the state overlaps beyond the soft-sphere regime
+        (checked before a run opens its output)."""
+        st = self.state
+        *_, max_ov = contact_stats(
+            st.x, self.rad, st.box, self.nstart, self.nj, self.canon, self.hist, self.slide,
+            self.kn, self.kt, self.history, self.counts)
+        if max_ov > MAX_RELATIVE_OVERLAP:
+            self._report_overlap()
+
     def _report_overlap(self) -> None:
         fr = self.frame(-1, "check")
         rs = 0.5 * (self.state.d[fr["pairs"][:, 0]] + self.state.d[fr["pairs"][:, 1]])

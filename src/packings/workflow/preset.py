@@ -7,7 +7,7 @@ from pathlib import Path
 
 import yaml
 
-from packings.config import validate
+from packings.config import load_yaml, validate
 
 
 def preset_schema() -> dict:
@@ -32,7 +32,7 @@ def load_preset(configfile: str | Path | None = None, base: str | Path | None = 
     directory, where there is one; else the schema's defaults, which are that preset) with
     `configfile` merged over it."""
     base = Path.cwd() / "config.yaml" if base is None else Path(base)
-    config = (yaml.safe_load(base.read_text()) or {}) if base.exists() else {}
+    config = (load_yaml(base, "preset") or {}) if base.exists() else {}
     if configfile:
-        config = merge_configfile(config, yaml.safe_load(Path(configfile).read_text()) or {})
+        config = merge_configfile(config, load_yaml(configfile, "--configfile") or {})
     return validate(config, preset_schema(), what=str(configfile or base))
