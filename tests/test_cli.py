@@ -105,7 +105,7 @@ def test_export_extended_xyz(tmp_path):
     assert main(["export", str(out), "--frame", "99999", "-o", str(xyz)]) == 2
 
 
-def test_failed_run_leaves_only_a_readable_part_file(tmp_path):
+def test_blown_up_run_keeps_its_frames_as_failed_not_part(tmp_path, capsys):
     (tmp_path / "crash.csv").write_text("x,y,z,d,vx\n5.0,5,5,1.0,3.0\n6.5,5,5,1.0,-3.0\n")
     raw = yaml.safe_load((SCENES / "pair.yaml").read_text())
     raw["box"] = {"length": 10.0}
@@ -114,9 +114,10 @@ def test_failed_run_leaves_only_a_readable_part_file(tmp_path):
     (tmp_path / "crash.yaml").write_text(yaml.safe_dump(raw))
     out = tmp_path / "crash.h5"
     assert main(["simulate", str(tmp_path / "crash.yaml"), "-o", str(out), "-q"]) == 2
-    assert not out.exists()
-    part = tmp_path / "crash.h5.part"
-    fr = read_frame(part, -1)
+    assert not out.exists() and not (tmp_path / "crash.h5.part").exists()
+    failed = tmp_path / "crash.h5.failed"
+    assert str(failed) in capsys.readouterr().err
+    fr = read_frame(failed, -1)
     assert fr["n_frames"] >= 1 and np.isfinite(fr["x"]).all()
 
 

@@ -18,7 +18,8 @@ def _at_least_one(text: str) -> int:
 def _simulate(args) -> int:
     from packings.dem.run import simulate
 
-    summary = simulate(args.scene, args.output, threads=args.threads, progress=not args.quiet)
+    summary = simulate(args.scene, args.output, threads=args.threads, progress=not args.quiet,
+                       force=args.force)
     if args.quiet:
         print(f"{args.output}: {summary['steps']} steps in {summary['wall_s']:.1f} s")
     return 0
@@ -54,12 +55,17 @@ def _inspect(args) -> int:
 
 
 def _export(args) -> int:
-    from packings.io import read_frame, write_extxyz
+    import sys
 
-    frame = read_frame(args.run, args.frame)
-    write_extxyz(frame, args.output)
-    print(f"{args.output}: frame {frame['index']} of {frame['n_frames']} "
-          f"({frame['x'].shape[0]} particles, {len(frame['contacts'])} contacts)")
+    from packings.export import export_run, output_format, parse_frame_spec
+    from packings.io import n_frames
+
+    fmt = output_format(args.output, args.format)  # refused before the run file is read
+    count = n_frames(args.run)
+    spec = str(args.frame) if args.frame is not None else args.frames
+    summary = export_run(args.run, args.output, fmt, parse_frame_spec(spec, count))
+    # with -o - the data owns stdout: the summary goes to stderr
+    print(summary, file=sys.stderr if args.output == "-" else sys.stdout)
     return 0
 
 
@@ -77,17 +83,33 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--output", required=True, help="output run file (.h5)")
     p.add_argument("--threads", type=_at_least_one, default=None,
                    help="threads, >= 1 (default: the scene's, else by size and load: README)")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    p.add_argument("--force", action="store_true",
+                   help="replace a finished OUTPUT (only once the new run completes) and discard "
+                   "a checkpoint of another scene")
     p.set_defaults(func=_simulate)
 
     p = sub.add_parser("inspect", help="print a summary of a run file")
     p.add_argument("run", help="HDF5 run file")
     p.set_defaults(func=_inspect)
 
-    p = sub.add_parser("export", help="export a frame as extended XYZ (OVITO, ParaView)")
+    p = sub.add_parser("export", help="export frames for viewers: extended XYZ, LAMMPS dump "
+                       "(OVITO, ParaView) or H5MD")
     p.add_argument("run", help="HDF5 run file")
-    p.add_argument("--frame", type=int, default=-1, help="frame index (negative from the end)")
-    p.add_argument("-o", "--output", required=True, help="output .xyz file")
+    p.add_argument("-o", "--output", required=True,
+                   help="output file; its extension picks the format: .xyz/.extxyz (extended "
+                   "XYZ), .dump/.lammpstrj (LAMMPS dump custom; contacts in NAME.contacts.dump), "
+                   ".h5md; "
+                   "'-': stdout (text formats, with --format)")
+    p.add_argument("--format", choices=("xyz", "dump", "h5md"), default=None,
+                   help="format when the output has no (or another) extension, e.g. for -o -")
+    which = p.add_mutually_exclusive_group()
+    which.add_argument("--frames", default="all", metavar="SPEC",
+                       help="frames: all (default), K, A:B, A:B:S (Python slices, negative "
+                       "from the end), or a comma-separated list, e.g. 0,5:10,-1 (a spec "
+                       "starting with '-' as --frames=-3:)")
+    which.add_argument("--frame", type=int, default=None, metavar="K",
+                       help="one frame (negative from the end); same as --frames K")
     p.set_defaults(func=_export)
 
     p = sub.add_parser("estimate", help="predicted cost of every rule of a preset")

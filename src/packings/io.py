@@ -34,6 +34,16 @@ _FRAME_ARRAYS = ("x", "v", "omega", "force", "torque")
 _CONTACT_ARRAYS = {"i": (np.int64, ()), "j": (np.int64, ()), "fn": (np.float64, ()),
                    "ft": (np.float64, (3,)), "branch": (np.float64, (3,)),
                    "spring": (np.float64, (3,)), "sliding": (np.bool_, ())}
+# Chunk shapes of the growing datasets. HDF5 allocates whole chunks, so a chunk far larger than
+# the data made a small run file large (30 particles, 3 frames: 2.4 MB, mostly empty chunks).
+# Chunks hold a few hundred series rows, a few frames of scalars, one frame of a per-particle
+# array and about one frame of contacts (C N / 2 <= ~3 N contacts per frame).
+_SERIES_CHUNK_ROWS = 128
+_FRAME_CHUNK_ROWS = 16
+
+
+def _contact_chunk_rows(n_particles: int) -> int:
+    return int(np.clip(4 * n_particles, 64, 16384))
 
 
 class RunFileError(OSError):
@@ -70,23 +80,24 @@ class HDF5Sink:
         for col in self.columns:
             dtype = np.int64 if col in _INT_SERIES else np.float64
             f.create_dataset(f"series/{col}", shape=(0,), maxshape=(None,), dtype=dtype,
-                             chunks=(4096,))
+                             chunks=(_SERIES_CHUNK_ROWS,))
         for name, dtype in _FRAME_SCALARS.items():
             f.create_dataset(f"frames/{name}", shape=(0,), maxshape=(None,), dtype=dtype,
-                             chunks=(256,))
+                             chunks=(_FRAME_CHUNK_ROWS,))
         f.create_dataset("frames/reason", shape=(0,), maxshape=(None,), dtype="S48",
-                         chunks=(256,))
+                         chunks=(_FRAME_CHUNK_ROWS,))
         for name in ("contact_start", "contact_count"):
             f.create_dataset(f"frames/{name}", shape=(0,), maxshape=(None,), dtype=np.int64,
-                             chunks=(256,))
+                             chunks=(_FRAME_CHUNK_ROWS,))
         for name in _FRAME_ARRAYS:
             f.create_dataset(f"frames/{name}", shape=(0, n, 3), maxshape=(None, n, 3),
                              dtype=np.float64, chunks=(1, n, 3))
         f.create_dataset("frames/virial", shape=(0, n), maxshape=(None, n), dtype=np.float64,
                          chunks=(1, n))
+        contact_rows = _contact_chunk_rows(n)
         for name, (dtype, tail) in _CONTACT_ARRAYS.items():
             f.create_dataset(f"contacts/{name}", shape=(0, *tail), maxshape=(None, *tail),
-                             dtype=dtype, chunks=(16384, *tail))
+                             dtype=dtype, chunks=(contact_rows, *tail))
         f.swmr_mode = True
         self.file = f
 
@@ -252,6 +263,12 @@ def frame_index(path: str | Path) -> pd.DataFrame:
     return out
 
 
+def contact_counts(path: str | Path) -> np.ndarray:
+    """The number of contacts of each complete frame (int64, one per frame)."""
+    with _open(path) as f:
+        return f["frames/contact_count"][:_complete_frames(f)]
+
+
 def _complete_frames(f: h5py.File) -> int:
     # a frame counts once its last-written dataset holds it
     return int(min(f["frames/contact_count"].shape[0], f["frames/torque"].shape[0]))
@@ -318,29 +335,14 @@ def create_diagrams_file(path: str | Path) -> h5py.File:
 
 
 def write_extxyz(frame: dict, path: str | Path) -> None:
-    """Write a frame as extended XYZ (OVITO, ParaView): positions, diameter, radius,
-    velocities, angular velocities and the number of contacts per particle."""
-    x = frame["x"]
-    n = x.shape[0]
-    box = float(frame["L"])
-    contacts = np.zeros(n, dtype=np.int64)
-    con = frame["contacts"]
-    if len(con):
-        np.add.at(contacts, con["i"].to_numpy(), 1)
-        np.add.at(contacts, con["j"].to_numpy(), 1)
-    header = (f'Lattice="{box:.17g} 0 0 0 {box:.17g} 0 0 0 {box:.17g}" '
-              'Properties=species:S:1:pos:R:3:diameter:R:1:radius:R:1:velo:R:3:omega:R:3:'
-              f'contacts:I:1 pbc="T T T" Time={frame["t"]:.17g} phi={frame["phi"]:.17g} '
-              f'step={int(frame["step"])}')
+    """Write one frame (as `read_frame` returns it) as extended XYZ (OVITO, ParaView); see
+    `packings.export.write_extxyz_frame` for the columns."""
+    from packings.export import write_extxyz_frame
+
     path = Path(path)
     tmp = path.with_name(path.name + ".part")
     with open(tmp, "w") as fh:
-        fh.write(f"{n}\n{header}\n")
-        d, v, w = frame["d"], frame["v"], frame["omega"]
-        for k in range(n):
-            fh.write(f"P {x[k, 0]:.17g} {x[k, 1]:.17g} {x[k, 2]:.17g} {d[k]:.17g} "
-                     f"{0.5 * d[k]:.17g} {v[k, 0]:.17g} {v[k, 1]:.17g} {v[k, 2]:.17g} "
-                     f"{w[k, 0]:.17g} {w[k, 1]:.17g} {w[k, 2]:.17g} {contacts[k]}\n")
+        write_extxyz_frame(frame, fh)
     tmp.replace(path)
 
 

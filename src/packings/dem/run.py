@@ -19,6 +19,7 @@ from packings.dem.engine import (
     SERIES_COLUMNS,
     Interrupted,
     MemorySink,
+    NumericalError,
     Progress,
     Simulation,
     State,
@@ -244,7 +245,8 @@ def simulate(scene: Scene | str | Path, output: str | Path | None = None,
     replaced only when the new run completes. Everything that can be checked before the run
     (the output path, the initial state, the protocol's stop conditions) is checked before the
     output is opened, and a run that fails leaves no partial file (an interrupted one keeps its
-    checkpoint and partial file to continue from)."""
+    checkpoint and partial file to continue from; one that blows up keeps its frames as
+    OUTPUT.failed)."""
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
     check_threading_layer()
@@ -396,6 +398,13 @@ def _simulate_to_file(scene: Scene, output: Path, threads, log, stop: StopSignal
     except (Interrupted, KeyboardInterrupt, SystemExit):
         sink.close(complete=False)  # keeps RUN.h5.part, readable up to its last frame
         raise
+    except NumericalError as exc:
+        # the frames up to a blow-up are its evidence: kept, but not as a .part, which a rerun
+        # would take for a run to continue
+        sink.close(complete=False)
+        failed = output.with_name(output.name + ".failed")
+        os.replace(part, failed)
+        raise NumericalError(f"{exc} (its frames up to the failure: {failed})") from None
     except BaseException:
         sink.close(complete=False)
         part.unlink(missing_ok=True)  # a failed run is no result, partial or not
