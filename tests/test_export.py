@@ -224,3 +224,11 @@ def test_h5md_of_a_frame_selection(run, tmp_path):
                                       [last["L"], first["L"]])
         assert f["packings/contacts/count"][()].tolist() == [len(last["contacts"]),
                                                               len(first["contacts"])]
+
+
+def test_ci_has_the_viewers():
+    """CI installs the `viewers` extra, so that the reader tests above run there, not skip."""
+    if os.environ.get("CI") != "true":
+        pytest.skip("only checked in CI")
+    import MDAnalysis  # noqa: F401
+    import ovito  # noqa: F401
