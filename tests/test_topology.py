@@ -10,6 +10,7 @@ import pandas as pd
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from w2_helpers import pot_w2, random_diagram
 
 import packings.topology as T
 from packings.topology.distances import _order_pair, _w2_sparse
@@ -19,21 +20,6 @@ PATH_I = [0, 1, 2, 3, 4]
 PATH_J = [1, 2, 3, 4, 5]
 WA = [1.0, 0.3, 0.5, 0.1, 0.2]
 WB = [1.0, 0.3, 0.6, 0.5, 0.4]
-
-
-def _pot(a, b):
-    from gudhi.wasserstein import wasserstein_distance
-
-    a = np.asarray(a, float).reshape(-1, 2)
-    b = np.asarray(b, float).reshape(-1, 2)
-    return float(wasserstein_distance(a[:, ::-1], b[:, ::-1], order=2, internal_p=2))
-
-
-def _random_diagram(rng, k, scale=1.0):
-    b = rng.exponential(scale, k)
-    d = b * rng.random(k)
-    d[rng.random(k) < 0.2] = 0.0  # essential-like points
-    return np.column_stack([b, d])
 
 
 def union_find_beta0(i, j, w):
@@ -179,13 +165,13 @@ def test_distance_trivial_cases():
 def test_distances_metric_properties_and_pot():
     rng = np.random.default_rng(11)
     for _ in range(15):
-        ds = [_random_diagram(rng, rng.integers(0, 60)) for _ in range(3)]
+        ds = [random_diagram(rng, rng.integers(0, 60)) for _ in range(3)]
         a, b, c = ds
         assert T.wasserstein(a, b) == T.wasserstein(b, a)
         assert T.bottleneck(a, b) == T.bottleneck(b, a)
         assert T.wasserstein(a, c) <= T.wasserstein(a, b) + T.wasserstein(b, c) + 1e-12
         assert T.bottleneck(a, c) <= T.bottleneck(a, b) + T.bottleneck(b, c) + 1e-12
-        ref = _pot(a, b)
+        ref = pot_w2(a, b)
         assert T.wasserstein(a, b) == pytest.approx(ref, rel=1e-12, abs=1e-15)
         if len(a) and len(b):
             assert T.wasserstein(a, b, method="sparse") == pytest.approx(ref, rel=1e-12)
@@ -195,8 +181,8 @@ def test_distances_metric_properties_and_pot():
 @given(st.integers(0, 25), st.integers(0, 25), st.integers(0, 2**32 - 1))
 def test_sparse_w2_equals_pot_small(n, m, seed):
     rng = np.random.default_rng(seed)
-    a, b = _random_diagram(rng, n), _random_diagram(rng, m)
-    ref = _pot(a, b)
+    a, b = random_diagram(rng, n), random_diagram(rng, m)
+    ref = pot_w2(a, b)
     got = T.wasserstein(a, b, method="sparse", k=2)
     assert got == pytest.approx(ref, rel=1e-9, abs=1e-14)
 
@@ -210,7 +196,7 @@ def _frame_pair(n_particles, seed, dim):
 @pytest.mark.parametrize("dim", [0, 1])
 def test_fast_w2_consecutive_frames_exact(dim):
     a, b = _frame_pair(2000, 21, dim)
-    ref = _pot(a, b)
+    ref = pot_w2(a, b)
     val, info = T.wasserstein(a, b, method="sparse", return_info=True)
     assert info.method == "sparse"  # certified, no fallback
     assert abs(val - ref) <= 1e-9 * ref
@@ -220,13 +206,13 @@ def test_fast_w2_consecutive_frames_exact(dim):
 def test_fast_w2_independent_exact():
     a = T.diagrams(*random_contact_network(1200, seed=31)[:3])[1]
     b = T.diagrams(*random_contact_network(1200, seed=32)[:3])[1]
-    ref = _pot(a, b)
+    ref = pot_w2(a, b)
     assert abs(T.wasserstein(a, b, method="sparse") - ref) <= 1e-9 * ref
 
 
 def test_fast_w2_approximate_mode_bound():
     a, b = _frame_pair(1500, 41, 1)
-    exact = _pot(a, b)
+    exact = pot_w2(a, b)
     val, info = _w2_sparse(*_order_pair(a, b), k=16, rtol=0.5, max_rounds=1)
     assert val is not None  # accepted with the proven bound
     assert info.lower_bound <= exact * (1 + 1e-12)
@@ -237,9 +223,9 @@ def test_fast_w2_approximate_mode_bound():
 
 def test_many_identical_points():
     rng = np.random.default_rng(5)
-    a = np.vstack([np.tile([0.5, 0.25], (300, 1)), _random_diagram(rng, 50)])
+    a = np.vstack([np.tile([0.5, 0.25], (300, 1)), random_diagram(rng, 50)])
     b = np.vstack([np.tile([0.5, 0.25], (280, 1)), np.tile([0.52, 0.25], (30, 1)), a[300:]])
-    ref = _pot(a, b)
+    ref = pot_w2(a, b)
     assert T.wasserstein(a, b) == pytest.approx(ref, rel=1e-9)
     assert T.wasserstein(a, b, method="sparse") == pytest.approx(ref, rel=1e-9)
     assert T.bottleneck(a, b) == pytest.approx(0.125, rel=1e-12)  # 20 points to diagonal
@@ -289,7 +275,7 @@ def test_frame_topology_and_tables(tmp_path):
     assert (dt.w2 > 0).all() and (dt.bottleneck <= dt.w2 + 1e-15).all()
     row = dt[(dt.frame_a == 0) & (dt.network == "normal") & (dt.dim == 1)].iloc[0]
     assert row.w2 == pytest.approx(
-        _pot(frames[0].diagrams["normal"][1], frames[1].diagrams["normal"][1]), rel=1e-9
+        pot_w2(frames[0].diagrams["normal"][1], frames[1].diagrams["normal"][1]), rel=1e-9
     )
     # the workflow's `topology.distance`: POT throughout gives the same table
     dense = T.distances_table(frames, distance="pot", mu=0.3)

@@ -101,21 +101,129 @@ def _column_reduction(n, m, indptr, indices, cost, dB, mateA, mateB, costB, piS,
     fbox[0] = min(m - K, n)
 
 
+# ------------------------------------------------------------------------------------------
+# Indexed binary min-heaps over the diagonal arcs.  DS -> B_j has reduced cost
+# dB_j + piS[DS] - piT_j, so the order of the m arcs out of DS is the order of the keys
+# kB_j = dB_j - piT_j; likewise the backward arcs DT -> A_i (A_i matched to the diagonal)
+# are ordered by kA_i = -dA_i - piS_i.  Dijkstra does not scan these arcs: it walks the
+# heap lazily (a "stream": popping heap position p relaxes its node and exposes its two
+# children), so a search that settles DS or DT only pays for the arcs it actually uses.
+# ------------------------------------------------------------------------------------------
+
+
+@njit(cache=True, inline="always")
+def _ih_swap(hk, hn, hpos, p, q):
+    tk = hk[p]
+    hk[p] = hk[q]
+    hk[q] = tk
+    tn = hn[p]
+    hn[p] = hn[q]
+    hn[q] = tn
+    hpos[hn[p]] = p
+    hpos[hn[q]] = q
+
+
+@njit(cache=True)
+def _ih_fix(hk, hn, hpos, size, p):
+    """Restore the heap order around position p (key changed either way)."""
+    while p > 0:
+        par = (p - 1) >> 1
+        if hk[par] < hk[p] or (hk[par] == hk[p] and hn[par] < hn[p]):
+            break
+        _ih_swap(hk, hn, hpos, p, par)
+        p = par
+    while True:
+        c = 2 * p + 1
+        if c >= size:
+            break
+        if c + 1 < size and (hk[c + 1] < hk[c] or (hk[c + 1] == hk[c] and hn[c + 1] < hn[c])):
+            c += 1
+        if hk[p] < hk[c] or (hk[p] == hk[c] and hn[p] < hn[c]):
+            break
+        _ih_swap(hk, hn, hpos, p, c)
+        p = c
+
+
+@njit(cache=True)
+def _ih_set(hk, hn, hpos, sizebox, node, key):
+    """Insert node with key, or change its key."""
+    p = hpos[node]
+    if p < 0:
+        p = sizebox[0]
+        sizebox[0] += 1
+        hn[p] = node
+        hpos[node] = p
+    hk[p] = key
+    _ih_fix(hk, hn, hpos, sizebox[0], p)
+
+
+@njit(cache=True)
+def _ih_remove(hk, hn, hpos, sizebox, node):
+    p = hpos[node]
+    if p < 0:
+        return
+    last = sizebox[0] - 1
+    sizebox[0] = last
+    hpos[node] = -1
+    if p != last:
+        hk[p] = hk[last]
+        hn[p] = hn[last]
+        hpos[hn[p]] = p
+        _ih_fix(hk, hn, hpos, last, p)
+
+
 @njit(cache=True)
 def _shortest_path(s, n, m, nS, indptr, indices, cost, dA, dB, mateA, mateB, costB, piS, piT,
-                   f, defT, dS, dT, finS, finT, predS, predT, predC, touched, hk, hv):
-    """Dijkstra on reduced costs from source node s to the nearest free sink node. Returns
-    (target, its distance D, number of touched nodes); labels stay set for the caller."""
-    nt = 0
-    size = 0
+                   f, defT, dS, dT, finS, finT, predS, predT, predC, touched, hk, hv,
+                   bk, bn, bsize, ak, an, asize):
+    """Dijkstra on reduced costs from source s to the nearest free sink; returns (target, its
+    distance D, touched count), labels left set. Heap codes: source nodes, sink nodes, then
+    stream positions of the B-heap (DS -> B_j arcs) and of the A-heap (DT -> A_i arcs)."""
+    cB = nS + m + 1
+    cA = cB + m
     dS[s] = 0.0
-    touched[nt] = s
-    nt += 1
-    size = _hpush(hk, hv, size, 0.0, s)
+    touched[0] = s
+    nt = 1
+    size = _hpush(hk, hv, 0, 0.0, s)
     target = -1
     D = 0.0
     while size > 0:
         key, code, size = _hpop(hk, hv, size)
+        if code >= cA:  # stream of DT -> A_i (backward diagonal arcs)
+            p = code - cA
+            i = an[p]
+            if not finS[i] and key < dS[i]:
+                if dS[i] == INF:
+                    touched[nt] = i
+                    nt += 1
+                dS[i] = key
+                predS[i] = m
+                size = _hpush(hk, hv, size, key, i)
+            base = dT[m] + piT[m]
+            for c in (2 * p + 1, 2 * p + 2):
+                if c < asize:
+                    rc = ak[c] + base
+                    nd = rc if rc > dT[m] else dT[m]
+                    size = _hpush(hk, hv, size, nd, cA + c)
+            continue
+        if code >= cB:  # stream of DS -> B_j
+            p = code - cB
+            j = bn[p]
+            if not finT[j] and key < dT[j]:
+                if dT[j] == INF:
+                    touched[nt] = nS + j
+                    nt += 1
+                dT[j] = key
+                predT[j] = n
+                predC[j] = dB[j]
+                size = _hpush(hk, hv, size, key, nS + j)
+            base = dS[n] + piS[n]
+            for c in (2 * p + 1, 2 * p + 2):
+                if c < m:
+                    rc = bk[c] + base
+                    nd = rc if rc > dS[n] else dS[n]
+                    size = _hpush(hk, hv, size, nd, cB + c)
+            continue
         if code < nS:
             u = code
             if finS[u] or key > dS[u]:
@@ -129,8 +237,7 @@ def _shortest_path(s, n, m, nS, indptr, indices, cost, dA, dB, mateA, mateB, cos
                     if finT[j]:
                         continue
                     rc = cost[e] + pu - piT[j]
-                    if rc < 0.0:
-                        rc = 0.0
+                    rc = rc if rc > 0.0 else 0.0  # round-off below 0
                     nd = du + rc
                     if nd < dT[j]:
                         if dT[j] == INF:
@@ -142,8 +249,7 @@ def _shortest_path(s, n, m, nS, indptr, indices, cost, dA, dB, mateA, mateB, cos
                         size = _hpush(hk, hv, size, nd, nS + j)
                 if not finT[m]:
                     rc = dA[u] + pu - piT[m]
-                    if rc < 0.0:
-                        rc = 0.0
+                    rc = rc if rc > 0.0 else 0.0  # round-off below 0
                     nd = du + rc
                     if nd < dT[m]:
                         if dT[m] == INF:
@@ -153,27 +259,15 @@ def _shortest_path(s, n, m, nS, indptr, indices, cost, dA, dB, mateA, mateB, cos
                         predT[m] = u
                         predC[m] = dA[u]
                         size = _hpush(hk, hv, size, nd, nS + m)
-            else:  # DS
+            else:  # DS: start the lazy stream over its m arcs
                 pu = piS[n]
-                for j in range(m):
-                    if finT[j]:
-                        continue
-                    rc = dB[j] + pu - piT[j]
-                    if rc < 0.0:
-                        rc = 0.0
-                    nd = du + rc
-                    if nd < dT[j]:
-                        if dT[j] == INF:
-                            touched[nt] = nS + j
-                            nt += 1
-                        dT[j] = nd
-                        predT[j] = n
-                        predC[j] = dB[j]
-                        size = _hpush(hk, hv, size, nd, nS + j)
+                if m > 0:
+                    rc = bk[0] + du + pu
+                    nd = rc if rc > du else du
+                    size = _hpush(hk, hv, size, nd, cB)
                 if not finT[m]:
                     rc = pu - piT[m]
-                    if rc < 0.0:
-                        rc = 0.0
+                    rc = rc if rc > 0.0 else 0.0  # round-off below 0
                     nd = du + rc
                     if nd < dT[m]:
                         if dT[m] == INF:
@@ -198,8 +292,7 @@ def _shortest_path(s, n, m, nS, indptr, indices, cost, dA, dB, mateA, mateB, cos
                 if finS[u]:
                     continue
                 rc = -costB[v] + piT[v] - piS[u]
-                if rc < 0.0:
-                    rc = 0.0
+                rc = rc if rc > 0.0 else 0.0  # round-off below 0
                 nd = dv + rc
                 if nd < dS[u]:
                     if dS[u] == INF:
@@ -214,24 +307,13 @@ def _shortest_path(s, n, m, nS, indptr, indices, cost, dA, dB, mateA, mateB, cos
                     D = dv
                     break
                 pv = piT[m]
-                for i in range(n):
-                    if mateA[i] != m or finS[i]:
-                        continue
-                    rc = -dA[i] + pv - piS[i]
-                    if rc < 0.0:
-                        rc = 0.0
-                    nd = dv + rc
-                    if nd < dS[i]:
-                        if dS[i] == INF:
-                            touched[nt] = i
-                            nt += 1
-                        dS[i] = nd
-                        predS[i] = m
-                        size = _hpush(hk, hv, size, nd, i)
+                if asize > 0:
+                    rc = ak[0] + dv + pv
+                    nd = rc if rc > dv else dv
+                    size = _hpush(hk, hv, size, nd, cA)
                 if f > 0 and not finS[n]:
                     rc = pv - piS[n]
-                    if rc < 0.0:
-                        rc = 0.0
+                    rc = rc if rc > 0.0 else 0.0  # round-off below 0
                     nd = dv + rc
                     if nd < dS[n]:
                         if dS[n] == INF:
@@ -244,15 +326,17 @@ def _shortest_path(s, n, m, nS, indptr, indices, cost, dA, dB, mateA, mateB, cos
 
 
 @njit(cache=True)
-def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm):
+def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm, budget=-1):
     """Solve on the candidate graph.  ``state = (mateA, mateB, costB, piS, piT, fbox)``
     is updated in place; with ``warm`` it must hold a flow that satisfies the reduced-cost
     conditions (free rows allowed), otherwise it is initialised by column reduction.
 
     mateA[i] in 0..m-1 (matched B), m (diagonal) or -1; mateB[j] in 0..n-1, n (diagonal)
     or -1; costB[j] the cost of the arc carrying flow into B_j; fbox[0] = flow DS -> DT.
-    Returns (number of augmentations, f); fbox is not reliably written back by Numba
-    when it arrives inside a tuple, so the caller stores f itself."""
+    Returns (number of augmentations, f, work) with work = number of nodes touched by all
+    searches; with ``budget`` >= 0 the solve stops (n_aug = -1, state consistent but not
+    optimal) once work exceeds it.  fbox is not reliably written back by Numba when it
+    arrives inside a tuple, so the caller stores f itself."""
     mateA, mateB, costB, piS, piT, fbox = state
     if not warm:
         _column_reduction(n, m, indptr, indices, cost, dB, mateA, mateB, costB, piS, piT, fbox)
@@ -278,10 +362,25 @@ def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm):
     predT = np.full(nT, -1, np.int64)
     predC = np.zeros(nT)  # cost of the forward arc that reached a sink node
     touched = np.empty(nS + nT, np.int64)
-    cap = 4 * (indices.size + 2 * (n + m) + 8)
+    cap = 4 * (indices.size + 4 * (n + m) + 8)
     hk = np.empty(cap)
     hv = np.empty(cap, np.int64)
+    # diagonal heaps
+    bk = np.empty(max(m, 1))
+    bn = np.empty(max(m, 1), np.int64)
+    bpos = np.full(max(m, 1), -1, np.int64)
+    bsz = np.zeros(1, np.int64)
+    for j in range(m):
+        _ih_set(bk, bn, bpos, bsz, j, dB[j] - piT[j])
+    ak = np.empty(max(n, 1))
+    an = np.empty(max(n, 1), np.int64)
+    apos = np.full(max(n, 1), -1, np.int64)
+    asz = np.zeros(1, np.int64)
+    for i in range(n):
+        if mateA[i] == m:
+            _ih_set(ak, an, apos, asz, i, -dA[i] - piS[i])
     n_aug = 0
+    work = 0
 
     free = [i for i in range(n) if mateA[i] == -1]
     qi = 0
@@ -295,7 +394,9 @@ def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm):
             break
         target, D, nt = _shortest_path(s, n, m, nS, indptr, indices, cost, dA, dB, mateA,
                                        mateB, costB, piS, piT, f, defT, dS, dT, finS, finT,
-                                       predS, predT, predC, touched, hk, hv)
+                                       predS, predT, predC, touched, hk, hv,
+                                       bk, bn, bsz[0], ak, an, asz[0])
+        work += nt
         if target < 0:
             # cannot happen: the graph always contains the diagonal arcs
             raise RuntimeError("no augmenting path")
@@ -305,12 +406,16 @@ def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm):
             if c < nS:
                 if dS[c] < D:
                     piS[c] += dS[c] - D
+                    if c < n and apos[c] >= 0:
+                        _ih_set(ak, an, apos, asz, c, -dA[c] - piS[c])
                 dS[c] = INF
                 finS[c] = False
             else:
                 v = c - nS
                 if dT[v] < D:
                     piT[v] += dT[v] - D
+                    if v < m:
+                        _ih_set(bk, bn, bpos, bsz, v, dB[v] - piT[v])
                 dT[v] = INF
                 finT[v] = False
         # ---------------- augment one unit along the path ----------------
@@ -320,6 +425,10 @@ def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm):
             cuv = predC[v]
             vprev = predS[u] if u != s else -1
             if u < n:
+                if v == m:
+                    _ih_set(ak, an, apos, asz, u, -dA[u] - piS[u])
+                elif mateA[u] == m:
+                    _ih_remove(ak, an, apos, asz, u)
                 mateA[u] = v
                 if v < m:
                     mateB[v] = u
@@ -346,8 +455,11 @@ def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm):
                 predS[c] = -1
             else:
                 predT[c - nS] = -1
+        if budget >= 0 and work > budget:
+            fbox[0] = f
+            return -1, f, work
     fbox[0] = f
-    return n_aug, f
+    return n_aug, f, work
 
 
 @njit(cache=True)
@@ -371,3 +483,140 @@ def is_candidate(rows, idx, indptr, indices):
             out[r, t] = lo < hi0 and indices[lo] == j
     return out
 
+
+
+@njit(cache=True)
+def auction_init(n, m, indptr, indices, cost, dA, dB, state, eps0, epsf, theta, max_bids,
+                 warm=False):
+    """Warm start for ``solve_sparse_transport``: forward auction with epsilon-scaling on
+    the candidate graph (Bertsekas), then conversion into an exact SSP state.
+
+    The problem is read as an asymmetric assignment: every A_i takes a B_j (cost c_ij) or
+    the diagonal (cost dA_i, no competition: DT has room for all); a B_j that nobody takes
+    stays with its diagonal copy (cost dB_j).  With piT_j = dB_j at the start and piT only
+    decreasing (a bid lowers piT_j1 by w2 - w1 + eps), the arcs DS -> B_j keep reduced cost
+    >= 0 and stay tight for every B_j never bid for, so the diagonal needs no bidding.
+    After the last phase (or ``max_bids`` bids), piS_i = max_j (piT_j - c_ij) makes every
+    reduced cost >= 0 exactly; rows whose matched arc is not tight are freed, and SSP
+    finishes exactly.  Returns (number of bids, number of rows left free).
+
+    With ``warm`` the state must be an SSP state (reduced costs >= 0, flowed arcs tight,
+    DS -> DT tight when it carries flow): potentials are shifted so that piT[DT] = 0,
+    only the free rows bid (one phase at ``epsf``), the others keep their assignment."""
+    mateA, mateB, costB, piS, piT, fbox = state
+    ownerB = np.full(m, -1, np.int64)
+    asg = np.full(n, -1, np.int64)  # B index, m for diagonal, -1 unassigned
+    everbid = np.zeros(m, np.bool_)
+    queue = np.empty(n, np.int64)
+    bids = 0
+    eps = eps0
+    if warm:
+        sh = piT[m]
+        for j in range(m + 1):
+            piT[j] -= sh
+        for i in range(n + 1):
+            piS[i] -= sh
+        for j in range(m):
+            if piT[j] > dB[j]:  # DS -> B_j reduced cost >= 0 (up to round-off)
+                piT[j] = dB[j]
+            if mateB[j] != n:
+                everbid[j] = True
+            if 0 <= mateB[j] < n:
+                ownerB[j] = mateB[j]
+        eps = epsf
+    else:
+        for j in range(m):
+            piT[j] = dB[j]
+        piT[m] = 0.0
+    while True:
+        nq = 0
+        if warm:
+            for i in range(n):
+                asg[i] = mateA[i]
+                if mateA[i] == -1:
+                    queue[nq] = i
+                    nq += 1
+        else:
+            # new phase: every person bids again
+            for j in range(m):
+                ownerB[j] = -1
+            for i in range(n):
+                asg[i] = -1
+                queue[nq] = n - 1 - i
+                nq += 1
+        while nq > 0 and bids < max_bids:
+            nq -= 1
+            i = queue[nq]
+            w1 = dA[i] - piT[m]
+            j1 = m
+            w2 = INF
+            for e in range(indptr[i], indptr[i + 1]):
+                j = indices[e]
+                w = cost[e] - piT[j]
+                if w < w1:
+                    w2 = w1
+                    w1 = w
+                    j1 = j
+                elif w < w2:
+                    w2 = w
+            bids += 1
+            if j1 == m:
+                asg[i] = m
+                continue
+            piT[j1] -= (w2 - w1) + eps
+            everbid[j1] = True
+            old = ownerB[j1]
+            ownerB[j1] = i
+            asg[i] = j1
+            if old >= 0:
+                asg[old] = -1
+                queue[nq] = old
+                nq += 1
+        if warm or bids >= max_bids or eps <= epsf:
+            break
+        eps = max(eps / theta, epsf)
+    # ---------------- conversion into an exact SSP state ----------------
+    # a matched arc counts as tight within round-off of the potentials (as in Dijkstra,
+    # which clips reduced costs at 0; the certificate accounts for the rest exactly)
+    big = 1.0
+    for j in range(m):
+        mateB[j] = -1
+        if abs(piT[j]) > big:
+            big = abs(piT[j])
+    tol = 1e-13 * big if warm else 0.0
+    nfree = 0
+    for i in range(n):
+        best = piT[m] - dA[i]
+        for e in range(indptr[i], indptr[i + 1]):
+            v = piT[indices[e]] - cost[e]
+            if v > best:
+                best = v
+        piS[i] = best
+        j = asg[i]
+        mateA[i] = -1
+        if j == m:
+            if piT[m] - dA[i] >= best - tol:
+                mateA[i] = m
+        elif j >= 0:
+            for e in range(indptr[i], indptr[i + 1]):
+                if indices[e] == j:
+                    if piT[j] - cost[e] >= best - tol:
+                        mateA[i] = j
+                        mateB[j] = i
+                        costB[j] = cost[e]
+                    break
+        if mateA[i] == -1:
+            nfree += 1
+    K = 0
+    for j in range(m):
+        if mateB[j] == -1 and not everbid[j]:
+            mateB[j] = n
+            costB[j] = dB[j]
+            K += 1
+    nDT = 0
+    for i in range(n):
+        if mateA[i] == m:
+            nDT += 1
+    piS[n] = piT[m]
+    fbox[0] = min(m - K, n - nDT)
+    return bids, nfree

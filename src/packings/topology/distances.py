@@ -3,8 +3,9 @@
 * ``wasserstein(a, b)``: W_2 (order q = 2) with the Euclidean ground metric; a point
   may be matched to its orthogonal projection onto the diagonal at cost
   ``((b - d) / sqrt 2)^2``.  Exact.  For large diagrams a sparse exact solver with a
-  dual optimality certificate is used (see ``docs/topology.md``); POT
-  (``gudhi.wasserstein``, dense network simplex) is the fallback and the reference.
+  dual optimality certificate and column generation is used, whatever the locality of
+  the matching (see ``docs/topology.md``); POT (``gudhi.wasserstein``, dense network
+  simplex) is the reference and is used for small diagrams.
 * ``bottleneck(a, b)``: GUDHI's bottleneck distance (L-infinity ground metric,
   distance of a point to the diagonal ``(b - d) / 2``).
 
@@ -23,6 +24,7 @@ __all__ = ["wasserstein", "bottleneck", "W2Info"]
 
 _EPS = np.finfo(np.float64).eps
 KQ0 = 32
+CR_BUDGET = 40  # column-reduction SSP work budget, in touched nodes per node
 
 
 def _kdtree(x):
@@ -148,7 +150,67 @@ def _primal_cost(a, b, mateA, mateB, dA, dB):
     return math.fsum(parts.tolist())
 
 
-def _certify(a, b, piS, piT, indptr, indices, kq0):
+def _certify_part(a, b, piS_a, piT_b, indptr, indices, kq0, per_row, noise, gcol):
+    """One bucket of B columns (global indices ``gcol``) of :func:`_certify`."""
+    from scipy.spatial import cKDTree
+
+    n, m = a.shape[0], b.shape[0]
+    P = float(piT_b.max())
+    z = np.sqrt(np.maximum(P - piT_b, 0.0))
+    tree = cKDTree(np.column_stack([b, z]))
+    q = np.column_stack([a, np.zeros(n)])
+    rows = np.arange(n)
+    kq = min(kq0, m)
+    row_viol = np.zeros(n)
+    bad_i, bad_j, bad_r = [], [], []
+    # arcs with rc_ij < 0 lie in the lifted ball of radius sqrt(P - piS_i) around the
+    # query: search only there (rows grouped by radius; cKDTree takes a scalar bound)
+    rad2 = np.maximum(P - piS_a + 2.0 * noise, 0.0)
+    while rows.size:
+        dist = np.empty((rows.size, kq))
+        idx = np.empty((rows.size, kq), np.int64)
+        order = np.argsort(rad2[rows], kind="stable")
+        for g in np.array_split(order, min(16, rows.size)):
+            if g.size == 0:
+                continue
+            ub = math.sqrt(float(rad2[rows[g]].max())) * (1.0 + 1e-9)
+            if ub <= 0.0:
+                dist[g], idx[g] = np.inf, m
+                continue
+            dg, ig = tree.query(q[rows[g]], k=kq, distance_upper_bound=ub)
+            dist[g] = np.asarray(dg).reshape(g.size, kq)
+            idx[g] = np.asarray(ig).reshape(g.size, kq)
+        missing = idx >= m  # beyond the bound: reduced cost >= -noise
+        idx = np.where(missing, 0, idx)
+        r2 = rows[:, None]
+        gidx = gcol[idx]
+        is_cand = _is_candidate(rows, gidx, indptr, indices) | missing
+        c = (a[r2, 0] - b[idx, 0]) ** 2 + (a[r2, 1] - b[idx, 1]) ** 2
+        rc = c + piS_a[r2] - piT_b[idx]
+        rc_nc = np.where(is_cand, np.inf, rc)
+        row_viol[rows] = np.maximum(row_viol[rows], -rc_nc.min(axis=1))
+        neg = rc_nc < 0.0
+        if neg.any():
+            ii, jj = np.nonzero(neg)
+            bad_i.append(rows[ii])
+            bad_j.append(gidx[ii, jj])
+            bad_r.append(rc_nc[ii, jj])
+        if kq >= m:
+            break
+        # every arc not returned has reduced cost >= last lifted value - noise
+        tail = dist[:, -1] ** 2 - P + piS_a[rows] - noise
+        more = tail < 0.0
+        if per_row is not None:
+            # enough violating arcs found and the worst one is known: row_viol is exact
+            more &= (neg.sum(axis=1) < per_row) | (tail < -row_viol[rows])
+        rows = rows[more]
+        kq = min(2 * kq, m)
+    if not bad_i:
+        return row_viol, np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
+    return row_viol, np.concatenate(bad_i), np.concatenate(bad_j), np.concatenate(bad_r)
+
+
+def _certify(a, b, piS, piT, indptr, indices, kq0, per_row=None, n_buckets=None):
     """Certified lower bound on the reduced costs of all non-candidate A->B arcs.
 
     min_j (|a_i - b_j|^2 - piT_j) is an exact nearest-neighbour query in 3D after
@@ -159,48 +221,47 @@ def _certify(a, b, piS, piT, indptr, indices, kq0):
     is not conclusive are queried again with a larger ``kq``.
 
     Returns (row_viol, bad_i, bad_j): row_viol[i] = max(0, -min reduced cost) over the
-    arcs A_i -> B_j outside the candidate graph, and the violating arcs found."""
-    from scipy.spatial import cKDTree
+    arcs A_i -> B_j outside the candidate graph, and the violating arcs found (with
+    ``per_row``: only the ``per_row`` most violating ones of each row).
 
+    The columns are split into buckets of similar piT_j, each with its own lift: one
+    lift over a wide range of piT_j makes the 3-D tree badly shaped (slow queries)."""
     n, m = a.shape[0], b.shape[0]
     piT_b = piT[:m]
     piS_a = piS[:n]
-    P = float(piT_b.max())
-    z = np.sqrt(np.maximum(P - piT_b, 0.0))
-    tree = cKDTree(np.column_stack([b, z]))
-    q = np.column_stack([a, np.zeros(n)])
-    scale = 1.0 + abs(P) + float(np.abs(piT_b).max()) + float(np.abs(piS_a).max())
+    scale = 1.0 + 2.0 * float(np.abs(piT_b).max()) + float(np.abs(piS_a).max())
     scale += (float(np.max(np.abs(a))) + float(np.max(np.abs(b)))) ** 2
     noise = 1e-12 * scale
-    rows = np.arange(n)
-    kq = min(kq0, m)
+    if n_buckets is None:
+        n_buckets = max(1, min(8, m // 2000))
+    order = np.argsort(piT_b, kind="stable")
     row_viol = np.zeros(n)
-    bad_i, bad_j = [], []
-    while rows.size:
-        dist, idx = tree.query(q[rows], k=kq)
-        dist = np.asarray(dist).reshape(rows.size, kq)
-        idx = np.asarray(idx).reshape(rows.size, kq)
-        r2 = rows[:, None]
-        is_cand = _is_candidate(rows, idx, indptr, indices)
-        c = (a[r2, 0] - b[idx, 0]) ** 2 + (a[r2, 1] - b[idx, 1]) ** 2
-        rc = c + piS_a[r2] - piT_b[idx]
-        rc_nc = np.where(is_cand, np.inf, rc)
-        row_viol[rows] = np.maximum(row_viol[rows], -rc_nc.min(axis=1))
-        neg = rc_nc < 0.0
-        if neg.any():
-            ii, jj = np.nonzero(neg)
-            bad_i.append(rows[ii])
-            bad_j.append(idx[ii, jj])
-        if kq >= m:
-            break
-        # every arc not returned has reduced cost >= last lifted value - noise
-        tail = dist[:, -1] ** 2 - P + piS_a[rows] - noise
-        rows = rows[tail < 0.0]
-        kq = min(2 * kq, m)
-    if bad_i:
-        return row_viol, np.concatenate(bad_i), np.concatenate(bad_j)
-    e = np.zeros(0, np.int64)
-    return row_viol, e, e
+    parts = []
+    for g in np.array_split(order, n_buckets):
+        if g.size == 0:
+            continue
+        g = np.sort(g)
+        rv, bi, bj, br = _certify_part(a, b[g], piS_a, piT_b[g], indptr, indices, kq0,
+                                       per_row, noise, g)
+        np.maximum(row_viol, rv, out=row_viol)
+        parts.append((bi, bj, br))
+    bi = np.concatenate([p[0] for p in parts])
+    bj = np.concatenate([p[1] for p in parts])
+    br = np.concatenate([p[2] for p in parts])
+    if bi.size == 0:
+        return row_viol, bi, bj
+    if per_row is not None:
+        # the most violating arcs of each row first (ties by column: deterministic)
+        o = np.lexsort((bj, br, bi))
+        bi, bj = bi[o], bj[o]
+        keep = np.ones(bi.size, bool)
+        keep[1:] = (bi[1:] != bi[:-1]) | (bj[1:] != bj[:-1])  # re-queried duplicates
+        bi, bj = bi[keep], bj[keep]
+        start = np.searchsorted(bi, bi, side="left")
+        rank = np.arange(bi.size) - start
+        sel = rank < per_row
+        bi, bj = bi[sel], bj[sel]
+    return row_viol, bi, bj
 
 
 def _dual_bound(n, m, rows, cols, cost, dA, dB, piS, piT, row_viol):
@@ -220,13 +281,46 @@ def _dual_bound(n, m, rows, cols, cost, dA, dB, piS, piT, row_viol):
     return dual - math.fsum(np.maximum(viol, 0.0).tolist()) - m * v_ds
 
 
-def _w2_sparse(a, b, k=32, rtol=1e-11, max_rounds=6, k_max=256, pot_max=12000):
-    """Sparse exact W2 with dual certificate.  Returns (value, W2Info) or (None, info)."""
+def _cold_solve(n, m, indptr, indices, cost, dA, dB, state, init):
+    """Solve on the candidate graph from scratch: column reduction + exact successive
+    shortest paths while that stays cheap, else an auction start, then SSP."""
+    from ._ssp import auction_init, solve_sparse_transport
+
+    warm = False
+    if init == "auction":
+        # local matchings (consecutive frames): column reduction + SSP is cheapest; give
+        # it a small work budget and switch to the auction start when it runs out (the
+        # work per node of local matchings grows slowly with n: ~33 at 10^4 nodes, ~68 at
+        # 4 x 10^4, hence the sqrt growth of the budget)
+        budget = int(CR_BUDGET * (n + m) * max(1.0, math.sqrt((n + m) / 1e4)))
+        n_aug, f, work = solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state,
+                                                False, budget)
+        state[5][0] = f
+        if n_aug >= 0:
+            return n_aug, f, work
+    if init == "auction" and indices.size:
+        # eps-scaling from 0.3 to 0.003 x the mean candidate cost (factor 10): prices can
+        # only fall in a forward auction, so a large first eps would overshoot for good
+        mc = float(np.mean(cost))
+        if mc > 0.0:
+            auction_init(n, m, indptr, indices, cost, dA, dB, state, 0.3 * mc, 0.003 * mc,
+                         10.0, 100 * (n + m) + 10 * indices.size)
+            warm = True
+    n_aug, f, work = solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state,
+                                            warm, -1)
+    state[5][0] = f
+    return n_aug, f, work
+
+
+def _w2_sparse(a, b, k=32, rtol=1e-11, max_rounds=60, per_row=16, init="auction"):
+    """Sparse exact W2 with dual certificate (column generation).  Returns (value, W2Info)
+    or (None, info) when the certificate cannot be closed (round-off only)."""
     from ._ssp import solve_sparse_transport
 
     n, m = a.shape[0], b.shape[0]
     dA, dB = _diag_cost(a), _diag_cost(b)
     rows, cols = _candidates(a, b, k)
+    cold_work = 0
     info = W2Info(method="sparse", value=float("nan"), lower_bound=0.0)
     state = (
         np.full(n, -1, np.int64),
@@ -243,13 +337,12 @@ def _w2_sparse(a, b, k=32, rtol=1e-11, max_rounds=6, k_max=256, pot_max=12000):
         cols = indices
         if warm:
             # new arcs may have negative reduced cost: free their rows (unmatch) and raise
-            # the row potential; this restores the reduced-cost conditions exactly.
+            # the row potential; this restores the reduced-cost conditions exactly.  Old
+            # arcs are >= 0 up to round-off (Dijkstra clips those), hence the tolerance.
             rc = cost + piS[rows] - piT[cols]
-            neg = (rc < 0.0) & (mateA[rows] != cols)
-            n_free = np.unique(rows[neg]).size
-            if n_free > 0.05 * n:
-                warm = False  # many changes: a cold start (column reduction) is faster
-            elif n_free:
+            tol = 1e-13 * (1.0 + float(np.abs(piT).max()) + float(np.abs(piS).max()))
+            neg = (rc < -tol) & (mateA[rows] != cols)
+            if neg.any():
                 lift = np.zeros(n)
                 np.maximum.at(lift, rows[neg], -rc[neg])
                 fr = np.flatnonzero(lift > 0.0)
@@ -257,14 +350,31 @@ def _w2_sparse(a, b, k=32, rtol=1e-11, max_rounds=6, k_max=256, pot_max=12000):
                 mateB[old[old < m]] = -1
                 mateA[fr] = -1
                 piS[fr] += lift[fr]
-        n_aug, f = solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm)
-        state[5][0] = f
+        if not warm:
+            n_aug, f, work = _cold_solve(n, m, indptr, indices, cost, dA, dB, state, init)
+            cold_work = work + 50 * (n + m)
+        else:
+            if init == "auction":
+                # the freed rows re-bid at a small eps from the current prices: their
+                # augmenting paths then stay short (no lifted potentials)
+                from ._ssp import auction_init
+
+                mc = float(np.mean(cost))
+                auction_init(n, m, indptr, indices, cost, dA, dB, state, 0.003 * mc,
+                             0.003 * mc, 10.0, 100 * (n + m) + 10 * indices.size, True)
+            n_aug, f, work = solve_sparse_transport(n, m, indptr, indices, cost, dA, dB,
+                                                    state, True, cold_work)
+            state[5][0] = f
+            if n_aug < 0:
+                # the warm start explores too much (long augmenting paths): restart cold
+                info.notes.append(f"round {rnd}: warm start abandoned, cold restart")
+                n_aug, f, work = _cold_solve(n, m, indptr, indices, cost, dA, dB, state, init)
         warm = True
         info.rounds = rnd
         info.n_candidates = int(indices.size)
         info.n_augmentations += int(n_aug)
         total = _primal_cost(a, b, mateA, mateB, dA, dB)
-        row_viol, bi, bj = _certify(a, b, piS, piT, indptr, indices, KQ0)
+        row_viol, bi, bj = _certify(a, b, piS, piT, indptr, indices, KQ0, per_row=per_row)
         lower = _dual_bound(n, m, rows, cols, cost, dA, dB, piS, piT, row_viol)
         gap = max(total - lower, 0.0)
         if gap <= rtol * total:
@@ -272,27 +382,10 @@ def _w2_sparse(a, b, k=32, rtol=1e-11, max_rounds=6, k_max=256, pot_max=12000):
             info.gap_bound = float(gap)
             info.lower_bound = math.sqrt(max(total - gap, 0.0))
             return info.value, info
-        bad_rows = np.unique(bi)
-        n_bad = bad_rows.size
-        info.notes.append(f"round {rnd} (k={k}): gap {gap:.3g}, {n_bad} rows violate")
-        if n_bad > 0.02 * n and n + m <= pot_max:
-            # the matching is not local (unrelated diagrams): POT is faster here
-            info.notes.append("non-local matching: falling back to POT")
+        n_bad = np.unique(bi).size
+        info.notes.append(f"round {rnd}: gap {gap:.3g}, {n_bad} rows violate")
+        if bi.size == 0:
             break
-        if n_bad > 0.02 * n and 2 * k <= k_max:
-            k *= 2
-            r2, c2 = _candidates(a, b, k)
-            rows = np.concatenate([rows, r2])
-            cols = np.concatenate([cols, c2])
-        elif bi.size == 0:
-            break
-        else:
-            # violating rows: widen their own neighbourhood (4k) as well
-            kk = min(4 * k, m)
-            _, nb = _kdtree(b).query(a[bad_rows], k=kk)
-            nb = np.asarray(nb).reshape(bad_rows.size, kk)
-            rows = np.concatenate([rows, np.repeat(bad_rows, kk)])
-            cols = np.concatenate([cols, nb.ravel()])
         rows = np.concatenate([rows, bi])
         cols = np.concatenate([cols, bj])
     info.method = "failed"
@@ -317,9 +410,11 @@ def wasserstein(
         Rows ``(birth, death)``; may be empty.
     method : {'auto', 'sparse', 'pot'}
         'pot': dense exact solver of POT via ``gudhi.wasserstein`` (reference).
-        'sparse': k-NN candidate graph + exact min-cost flow + dual certificate; falls
-        back to POT when the certificate cannot be established.  'auto': 'pot' when
-        ``len(a) + len(b) <= small``, else 'sparse'.
+        'sparse': k-NN candidate graph + exact min-cost flow (SSP, auction start for
+        non-local matchings) + dual certificate, growing the candidate graph with the
+        most violating arcs until the certificate holds (memory O((n + m) k)); POT is
+        called only if round-off keeps the certificate from closing.  'auto': 'pot'
+        when ``len(a) + len(b) <= small``, else 'sparse'.
     k : int
         Nearest neighbours per point (both directions) in the candidate graph.
     rtol : float

@@ -1,0 +1,118 @@
+"""Exact sparse W2 (column generation + auction start + SSP + dual certificate) against POT:
+random, clustered, tied and degenerate diagrams, non-local matchings, determinism."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from w2_helpers import pot_w2, random_diagram
+
+import packings.topology as T
+from packings.topology.distances import _certify, _order_pair, _w2_sparse
+
+
+def _clustered(rng, k, n_clusters=5):
+    c = random_diagram(rng, n_clusters, 2.0)
+    pts = c[rng.integers(0, n_clusters, k)] + 0.01 * rng.standard_normal((k, 2))
+    pts[:, 1] = np.minimum(np.abs(pts[:, 1]), pts[:, 0])
+    return pts
+
+
+def _check(a, b, rel=1e-9, **kw):
+    ref = pot_w2(a, b)
+    val, info = T.wasserstein(a, b, method="sparse", return_info=True, **kw)
+    assert info.method in ("sparse", "trivial"), info.notes
+    assert abs(val - ref) <= rel * ref + 1e-14, (val, ref, info.notes)
+    assert T.wasserstein(b, a, method="sparse", **kw) == val  # bit-for-bit symmetric
+    return val, info
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("k", [1, 3, 32])
+def test_random_and_clustered_vs_pot(seed, k):
+    rng = np.random.default_rng(seed)
+    n, m = rng.integers(20, 400, 2)
+    _check(random_diagram(rng, n), random_diagram(rng, m), k=k)
+    _check(_clustered(rng, n), _clustered(rng, m), k=k)
+    _check(random_diagram(rng, n), _clustered(rng, m), k=k)  # nothing local at all
+
+
+def test_ties_vs_pot():
+    rng = np.random.default_rng(3)
+    grid = np.array([[x, y] for x in range(1, 8) for y in range(0, 8) if y < x], float) / 8
+    a = grid[rng.integers(0, len(grid), 500)]
+    b = grid[rng.integers(0, len(grid), 450)]
+    _check(a, b, k=2)
+    _check(a, b)
+    _check(np.tile([0.5, 0.25], (400, 1)), np.tile([0.75, 0.25], (350, 1)), k=1)
+
+
+def test_degenerate():
+    rng = np.random.default_rng(9)
+    d = rng.random(300)
+    on_diag = np.column_stack([d, d])
+    on_diag2 = np.column_stack([d[:200] * 0.5, d[:200] * 0.5])
+    assert T.wasserstein(on_diag, on_diag2, method="sparse") == pytest.approx(0.0, abs=1e-14)
+    assert pot_w2(on_diag, on_diag2) == pytest.approx(0.0, abs=1e-14)
+    a = random_diagram(rng, 200)
+    _check(a, on_diag)
+    one, other = np.array([[1.0, 0.2]]), np.array([[0.9, 0.1]])
+    _check(one, other)
+    _check(one, a)
+    e = np.zeros((0, 2))
+    ref = np.sqrt(np.sum(0.5 * (a[:, 0] - a[:, 1]) ** 2))
+    assert T.wasserstein(a, e, method="sparse") == pytest.approx(ref, rel=1e-14)
+    assert T.wasserstein(e, e, method="sparse") == 0.0
+
+
+def _net(n, seed):
+    from packings.topology.synthetic import random_contact_network
+
+    return random_contact_network(n, seed=seed)
+
+
+def test_non_local_matchings_exact_and_deterministic():
+    i, j, fn, _ = _net(4000, 5)
+    rng = np.random.default_rng(6)
+    a = T.diagrams(i, j, fn)[0]
+    b = T.diagrams(i, j, fn * np.exp(0.1 * rng.standard_normal(fn.size)))[0]
+    v1, info = _check(a, b)
+    assert info.rounds >= 1 and info.gap_bound <= 1e-11 * v1**2
+    assert T.wasserstein(a, b, method="sparse") == v1  # deterministic
+    c = T.diagrams(*_net(1500, 7)[:3])[1]
+    d = T.diagrams(*_net(1500, 8)[:3])[1]
+    _check(c, d)
+
+
+def test_solver_paths_agree():
+    """Column-reduction start and auction start give the optimum (to round-off)."""
+    c = T.diagrams(*_net(1200, 17)[:3])[1]
+    d = T.diagrams(*_net(1200, 18)[:3])[1]
+    a, b = _order_pair(c, d)
+    ref = pot_w2(a, b)
+    for init in ("auction", "column"):
+        val, info = _w2_sparse(a, b, init=init)
+        assert val is not None and abs(val - ref) <= 1e-9 * ref, (init, info.notes)
+
+
+def test_certificate_buckets_agree():
+    """The bucketed lifted certificate gives the same violations as one bucket."""
+    c = T.diagrams(*_net(3000, 27)[:3])[1]
+    d = T.diagrams(*_net(3000, 28)[:3])[1]
+    a, b = _order_pair(c, d)
+    from packings.topology._ssp import solve_sparse_transport
+    from packings.topology.distances import _candidates, _csr, _diag_cost
+
+    n, m = len(a), len(b)
+    rows, cols = _candidates(a, b, 8)
+    indptr, indices, cost, rows = _csr(n, m, rows, cols, a, b)
+    state = (np.full(n, -1, np.int64), np.full(m, -1, np.int64), np.zeros(m),
+             np.zeros(n + 1), np.zeros(m + 1), np.zeros(1, np.int64))
+    solve_sparse_transport(n, m, indptr, indices, cost, _diag_cost(a), _diag_cost(b), state,
+                           False, -1)
+    r1, i1, j1 = _certify(a, b, state[3], state[4], indptr, indices, 32, n_buckets=1)
+    r4, i4, j4 = _certify(a, b, state[3], state[4], indptr, indices, 32, n_buckets=5)
+    assert np.allclose(r1, r4, rtol=1e-12, atol=1e-13)
+    assert i1.size > 0
+    assert set(zip(i1.tolist(), j1.tolist(), strict=True)) == set(
+        zip(i4.tolist(), j4.tolist(), strict=True))
