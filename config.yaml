@@ -11,6 +11,6 @@ time_step: {fraction_of_tc: 0.02}
 mu: [0.0, 1.0e-4, 1.0e-3, 0.01, 0.1, 0.3, 0.5, 1.0]
 preparation: {phi_start: 0.3, phi0: 0.5, strain_rate: 1.0e-3}
 # 1e-5 (not 3e-5) brings phi_j within +-0.01 of Table 1 for every mu; 17 min in all (README)
-loading: {strain_rate: 1.0e-5, phi_max: 0.82, p_z: 0.022, series_every_strain: 1.0e-4, frames_every_strain: 5.0e-3}
-zoom: {strain_rate: 1.0e-6, dp: 0.004, extra_rates: [1.0e-5, 1.0e-4], frames: 200, series_per_frame: 10}
+loading: {strain_rate: 1.0e-5, phi_max: 0.82, p_z: 0.022, series_every_strain: 1.0e-4, frames_every_strain: 1.0e-3}
+zoom: {strain_rate: 1.0e-6, dp: 0.004, extra_rates: [1.0e-5, 1.0e-4, 1.0e-7], frames_every_strain: 2.0e-5, series_per_frame: 10}
 topology: {complex: flag, distance: exact}

@@ -45,3 +45,58 @@ def test_cost_model_table_reads_benchmark_files(tmp_path):
     assert row["measured_cpu_s"] == 10.0 and row["predicted_over_cpu"] == pytest.approx(
         row["predicted_s"] / 10.0)
     assert isinstance(table, pd.DataFrame)
+
+
+def test_preparation_knob_rows_against_table1_with_seed_spread_and_cost():
+    df, info = acc.preparation_knob(n=60, seeds=(1, 2), mus=(0.1,), rate=1e-3,
+                                    preparations=("compress+as_compressed", "random+quenched"))
+    assert list(df.columns) == acc.COLUMNS and set(df["knob"]) == {"preparation"}
+    case = df[df["setting"] == "random+quenched mu=0.1"].set_index("observable")
+    # the reference is the paper: Table 1 at mu = 0.1 (E_k/E_p scaled from 1e-7 to the rate)
+    assert case.loc["phi_pz", "reference"] == 0.672 and case.loc["c_pz", "reference"] == 6.78
+    assert case.loc["ek_ep_pz", "reference"] == pytest.approx(1.6e-10 * (1e-3 / 1e-7) ** 2)
+    assert case.loc["phi_pz", "error"] == pytest.approx(
+        abs(case.loc["phi_pz", "value"] - 0.672))
+    assert case.loc["phi_j_seed_std", "value"] >= 0.0
+    start = df[df["setting"] == "random+quenched"].set_index("observable")
+    assert start.loc["start_ek", "value"] == 0.0  # placed at rest and quenched
+    assert (case["wall_s"] > start.loc["start_ek", "wall_s"]).all()  # preparation + loading
+    assert (start["particle_steps"] == 0).all()  # no MD step: placed directly at phi0
+    assert (case["particle_steps"] > 0).all()
+    table = info["table"]
+    assert len(table) == 2 and {"phi_pz", "phi_pz_seed_std", "ref_phi_pz"} <= set(table.columns)
+
+
+def test_combine_draws_the_preparation_panel(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from test_cost import _preset
+
+    df, _ = acc.preparation_knob(n=60, seeds=(1,), mus=(0.0, 1.0), rate=1e-3,
+                                 preparations=("compress+quenched", "random+quenched"))
+    df.to_csv(tmp_path / "preparation.csv", index=False)
+    (tmp_path / "cost.csv").write_text("rule,predicted_s,measured_wall_s,measured_cpu_s,"
+                                       "predicted_over_cpu,predicted_over_wall\n")
+    out = study.combine([str(tmp_path / "preparation.csv")], str(tmp_path / "cost.csv"),
+                        str(tmp_path / "a.csv"), str(tmp_path / "a.pdf"),
+                        str(tmp_path / "a.png"), _preset("default"))
+    assert (tmp_path / "a.png").stat().st_size > 0
+    assert set(out["setting"]) >= {"compress+quenched mu=0", "random+quenched mu=1"}
+
+
+def test_run_knob_preparation_uses_the_presets_preparation_and_loading_rate(tmp_path):
+    from test_cost import _preset
+
+    cfg = _preset("smoke")
+    cfg["accuracy"].update(preparation_n=40, preparation_seeds=[1], preparation_mu=[0.1],
+                           preparations=["random+quenched"])
+    cfg["loading"]["strain_rate"] = 1e-3  # preparation_rate null: the loading rate
+    from packings.dem.runtime import limit_threads
+
+    try:
+        df = study.run_knob("preparation", cfg, [], str(tmp_path / "p.csv"))
+    finally:
+        limit_threads(None)  # the rule's cap is for its own process, not the test session
+    assert (tmp_path / "p.csv").exists()
+    assert set(df["setting"]) == {"random+quenched", "random+quenched mu=0.1"}

@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from packings.analysis import contact_changes, detect_events, particles_changing
+from packings.analysis import contact_changes, particles_changing
 from packings.analysis.jamming import jamming_fraction, threshold_crossing
 from packings.analysis.tables import reference_table1, table1
 
@@ -31,19 +31,6 @@ def test_threshold_crossing_is_the_last_upward_crossing():
     p = np.array([0.0, 2e-4, 0.0, 5e-5, 1.5e-4, 1e-3])
     assert threshold_crossing(phi, p, 1e-4) == pytest.approx(0.625)
     assert np.isnan(threshold_crossing(phi, np.zeros_like(phi), 1e-4))
-
-
-def test_events_are_runs_far_above_the_baseline():
-    n = 400
-    ratio = np.full(n, 1e-6)
-    ratio[100:104] = [1e-3, 5e-3, 1e-3, 1e-4]
-    ratio[104:130] = 1e-7  # undershoot after the first event
-    ratio[300] = 1e-4
-    ev = detect_events(np.linspace(0.022, 0.026, n), ratio)
-    assert len(ev) == 2
-    assert ev["peak"].tolist() == [101, 300]
-    assert ev["undershoot"].tolist() == [True, False]
-    assert ev["jump"].iloc[0] == pytest.approx(5e3, rel=1e-6)
 
 
 def test_gained_and_lost_contacts():

@@ -75,14 +75,14 @@ def test_bad_config_is_one_line_naming_the_key(config, fragments):
 @pytest.mark.skipif(shutil.which("snakemake") is None, reason="snakemake not on PATH")
 def test_snakemake_refuses_bad_preset(tmp_path):
     bad = tmp_path / "bad.yaml"
-    bad.write_text("preset: bad\nzoom: {frames: 1}\n")
+    bad.write_text("preset: bad\nzoom: {series_per_frame: 0}\n")
     proc = subprocess.run(
         ["snakemake", "-n", "--configfile", str(bad)], cwd=ROOT, capture_output=True, text=True
     )
     assert proc.returncode != 0
     output = proc.stdout + proc.stderr
-    lines = [ln for ln in output.splitlines() if "zoom.frames" in ln]
-    assert lines and ">= 2" in lines[0], output
+    lines = [ln for ln in output.splitlines() if "zoom.series_per_frame" in ln]
+    assert lines and ">= 1" in lines[0], output
 
 
 def test_rule_params_exclude_unrelated_keys():

@@ -392,6 +392,51 @@ def test_restart_from_frame_is_bit_exact(dense, tmp_path):
     assert np.array_equal(fa.pairs, fb.pairs) and np.array_equal(fa.springs, fb.springs)
 
 
+@pytest.mark.parametrize("mu", [0.0, 0.1])
+def test_restart_start_frame_reports_the_stored_contact_forces(dense, tmp_path, mu):
+    """The frame a continued run writes before its first step carries the forces of the frame
+    it restarts from (not zeros): frame 0 of a zoom window is analysed like every frame."""
+    from packings.dem.engine import SERIES_COLUMNS
+    from packings.dem.run import restart_state
+    from packings.io import HDF5Sink, read_frame
+
+    sc = scene(contact={"mu": mu}, background={"gamma_b": 0.0025})
+    path = tmp_path / "a.h5"
+    sim = Simulation(sc, copy_state(dense))
+    sink = HDF5Sink(path, SERIES_COLUMNS)
+    sink.start({"effects": dict(sim.effects)}, dense.d)
+    run_protocol(sim, [{"strain_rate": 1e-4, "until": {"steps": 300}}], {}, sink)
+    sink.close()
+    stored = read_frame(path, -1)["contacts"]
+    restored, _ = restart_state(path, -1)
+    _, mem = run(sc, restored, [{"strain_rate": 1e-4, "until": {"steps": 5}}])
+    start = mem.frames[0]
+    assert start["reason"] == "start" and len(stored) > 50
+    assert np.array_equal(start["pairs"], stored[["i", "j"]].to_numpy())
+    assert np.allclose(start["fn"], stored["fn"].to_numpy(), rtol=1e-12, atol=1e-15)
+    assert np.allclose(np.linalg.norm(start["ft"], axis=1), stored["ft"].to_numpy(),
+                       rtol=1e-9, atol=1e-15)
+    assert start["fn"].mean() > 0
+
+
+def test_end_on_frame_makes_the_last_interval_a_full_one(dense):
+    """A pressure stop with `end_on_frame` goes on to the next frame of the grid: every frame
+    interval is the same number of steps, the last one included, and p is past the target."""
+    sc = scene(contact={"mu": 0.1}, background={"gamma_b": 0.0025})
+    sim0 = Simulation(sc, copy_state(dense))
+    target = 1.05 * sum(sim0.pressure())
+    stage = {"strain_rate": 1e-3, "until": {"pressure": target}}
+    out = {"frames_every": {"steps": 37}}
+    sim_a, plain = run(sc, copy_state(dense), [stage], out)
+    sim_b, grid = run(sc, copy_state(dense), [{**stage, "end_on_frame": True}], out)
+    steps_a = [f["step"] for f in plain.frames]
+    steps_b = [f["step"] for f in grid.frames]
+    assert (steps_a[-1] - steps_a[0]) % 37 != 0, "choose a target that stops off the grid"
+    assert set(np.diff(steps_b)) == {37}
+    assert steps_b[:-1] == steps_a[:-1] and steps_b[-1] > steps_a[-1]
+    assert sum(sim_b.pressure()) >= target
+
+
 def test_frames_round_trip_every_bit(dense, tmp_path):
     from packings.dem.engine import SERIES_COLUMNS
     from packings.io import HDF5Sink, read_frame, read_series

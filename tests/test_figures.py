@@ -42,20 +42,40 @@ def _series(rng, n, phi0, phi1, p0, p1, mu):
     })
 
 
-def _measures(rng, n, mu, phi, p):
+def _measures(rng, n, mu, phi, p, *, forces: bool = True, n_particles: int = 250):
+    """A measures table; with `forces`, the force-scale columns of the loading branch
+    (fn_mean, force_scale = fn_mean or mu * fn_mean, total_persistence_force)."""
     rows = []
     nets = ["normal"] + (["tangential"] if mu > 0 else [])
     for k in range(n):
+        fn = 1e-3 * (1.0 + k)
         for net in nets:
             for dim in (0, 1):
                 ng = int(rng.integers(20, 80))
                 tp = float(rng.random() * 10)
-                rows.append({"frame": k, "network": net, "dim": dim, "n_generators": ng,
-                             "total_persistence": tp, "mean_lifespan": tp / ng,
-                             "n_generators_per_particle": ng / 250,
-                             "total_persistence_per_particle": tp / 250, "mu": mu,
-                             "p": p[k], "phi": phi[k], "step": 100 * k})
+                row = {"frame": k, "network": net, "dim": dim, "n_generators": ng,
+                       "total_persistence": tp, "mean_lifespan": tp / ng,
+                       "n_generators_per_particle": ng / n_particles,
+                       "total_persistence_per_particle": tp / n_particles, "mu": mu,
+                       "p": p[k], "phi": phi[k], "step": 100 * k}
+                if forces:
+                    scale = fn * (mu if net == "tangential" else 1.0)
+                    row.update(fn_mean=fn, force_scale=scale,
+                               total_persistence_force=tp * scale)
+                rows.append(row)
     return pd.DataFrame(rows)
+
+
+def _events(zs: pd.DataFrame) -> pd.DataFrame:
+    """An events table: a start transient (rows 0-6) and one event peaking at row 100."""
+    p, r = zs["p"].to_numpy(), zs["ek_ep"].to_numpy()
+    rows = [("transient", 0, 2, 6), ("event", 95, 100, 104)]
+    return pd.DataFrame([{
+        "kind": kind, "start": a, "peak": k, "end": b, "p_start": p[a], "p_peak": p[k],
+        "p_end": p[b], "strain_start": 0.0, "strain_peak": 0.0, "strain_end": 0.0,
+        "ratio_peak": r[k], "base": 1e-9, "jump": r[k] / 1e-9, "undershoot": kind == "event",
+        "undershoot_depth": 0.3 if kind == "event" else np.nan, "p_min": p[b],
+        "strain_recovery": 1e-4} for kind, a, k, b in rows])
 
 
 def fabricate(root, *, empty: bool = False) -> dict[str, list[str]]:
@@ -110,9 +130,7 @@ def fabricate(root, *, empty: bool = False) -> dict[str, list[str]]:
             write("zoom_distances", f"{tag}_distances.csv", pd.DataFrame(drows))
             write("zoom_measures", f"{tag}_measures.csv",
                   _measures(rng, nfr, mu, fr["phi"].to_numpy(), fr["p"].to_numpy()))
-            write("zoom_events", f"{tag}_events.csv", pd.DataFrame(
-                {"start": [95], "peak": [100], "end": [104], "p_peak": [zs["p"].iloc[100]],
-                 "ratio_peak": [zs["ek_ep"].iloc[100]], "jump": [1e3], "undershoot": [True]}))
+            write("zoom_events", f"{tag}_events.csv", _events(zs))
 
     wrows = []
     for mu in MUS:
@@ -141,7 +159,9 @@ def fabricate(root, *, empty: bool = False) -> dict[str, list[str]]:
 
     n = 250
     pts = pd.DataFrame({"x": rng.random(n), "y": rng.random(n), "z": rng.random(n),
-                        "d": 1.0, "gained": rng.random(n) < 0.05, "lost": rng.random(n) < 0.2})
+                        "d": 1.0, "gained": rng.random(n) < 0.05, "lost": rng.random(n) < 0.2,
+                        "frame_a": 8, "frame_b": 12, "contacts_gained": 25,
+                        "contacts_lost": 150})
     path = root / "event_particles.csv"
     with open(path, "w") as fh:
         fh.write("# frames 9 10\n")
@@ -243,4 +263,278 @@ def test_name_parsing_and_colours():
     assert data.parse_rate("a/zoom_mu0.0001_rate1e-06_series.csv") == 1e-6
     assert data.parse_mu("load_mu1_series.csv") == 1.0
     assert style.mu_colour(0.0)[:3] == matplotlib.colors.to_rgb(style.MU0_COLOUR)
-    assert style.mu_colour(0.1) != style.mu_colour(1.0)
+
+
+# ------------------------------------------------------------------ colours, fits, layouts
+PRESET_MUS = (0.0, 1e-4, 1e-3, 0.01, 0.1, 0.3, 0.5, 1.0)
+
+
+def _lab(rgb) -> np.ndarray:
+    """CIELAB (D65) of an sRGB colour."""
+    c = np.asarray(matplotlib.colors.to_rgb(rgb), dtype=float)
+    lin = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    m = np.array([[0.4124564, 0.3575761, 0.1804375], [0.2126729, 0.7151522, 0.0721750],
+                  [0.0193339, 0.1191920, 0.9503041]])
+    xyz = m @ lin / np.array([0.95047, 1.0, 1.08883])
+    f = np.where(xyz > (6 / 29) ** 3, np.cbrt(xyz), xyz / (3 * (6 / 29) ** 2) + 4 / 29)
+    return np.array([116 * f[1] - 16, 500 * (f[0] - f[1]), 200 * (f[1] - f[2])])
+
+
+def _min_distances(colours) -> tuple[float, float]:
+    """Smallest pairwise distance in RGB (0-1 cube) and in CIELAB (Delta E 1976)."""
+    rgb = [np.asarray(matplotlib.colors.to_rgb(c)) for c in colours]
+    lab = [_lab(c) for c in colours]
+    pairs = [(i, j) for i in range(len(rgb)) for j in range(i + 1, len(rgb))]
+    return (min(float(np.linalg.norm(rgb[i] - rgb[j])) for i, j in pairs),
+            min(float(np.linalg.norm(lab[i] - lab[j])) for i, j in pairs))
+
+
+def test_the_eight_preset_mu_have_clearly_different_colours():
+    d_rgb, d_lab = _min_distances([style.mu_colour(m) for m in PRESET_MUS])
+    # one viridis ramp over log10(mu) would leave 0.3 and 0.5 at 0.145 (RGB), 14 (Lab) apart
+    assert d_rgb >= 0.2
+    assert d_lab >= 25.0
+    # the colour of a mu does not depend on which other mu are drawn
+    assert style.mu_colour(0.3) == style.mu_colour(0.30000001)
+    assert style.mu_colour(2.0) == style.mu_colour(1.0)  # beyond the ladder: end colour
+
+
+def test_rate_colours_are_ordered_and_distinct():
+    rates = [1e-4, 1e-5, 1e-6, 1e-7]
+    cols = style.rate_colours(rates)
+    assert sorted(cols) == sorted(rates)
+    assert _min_distances(list(cols.values()))[0] >= 0.15
+    lightness = [_lab(cols[r])[0] for r in sorted(rates)]
+    assert lightness == sorted(lightness)  # slowest darkest
+    assert len(style.rate_colours([1e-6])) == 1
+
+
+@pytest.mark.parametrize("slope", [2.0, 1.5])
+def test_baseline_fit_recovers_a_known_power_law(slope):
+    from packings.figures import classical, data
+
+    rng = np.random.default_rng(3)
+    rates = np.array([1e-4, 1e-5, 1e-6, 1e-7])
+    runs, truth = {}, {}
+    for r in rates:
+        truth[r] = 5e3 * r**slope
+        quiet = truth[r] * 10 ** (0.05 * rng.standard_normal(600))
+        quiet[rng.random(600) < 0.15] *= 10 ** rng.uniform(1, 4)  # events and their decay
+        runs[r] = pd.DataFrame({"p": np.linspace(0.022, 0.026, 600), "ek_ep": quiet})
+    base, fitted = classical.baseline_scaling(runs)
+    assert fitted == pytest.approx(slope, abs=0.05)
+    for r in rates:  # the spikes are events, left out of the base-line
+        assert 0.9 * truth[r] < base[r] < 1.1 * truth[r]
+    s, pref = data.loglog_fit(rates, [truth[r] for r in rates])
+    assert s == pytest.approx(slope, rel=1e-9) and pref == pytest.approx(5e3, rel=1e-9)
+    assert np.isnan(data.loglog_fit([1e-6], [1e-9])[0])
+
+
+@pytest.fixture
+def captured(monkeypatch):
+    """Figures handed to style.save (written as usual, kept for inspection)."""
+    figs = []
+    real = style.save
+
+    def keep(fig, outputs):
+        real(fig, outputs)
+        figs.append(fig)
+
+    monkeypatch.setattr(style, "save", keep)
+    return figs
+
+
+def _legend_outside(fig, legend_ax) -> None:
+    """The legend of `legend_ax` overlaps no axes of the figure and lies on the canvas."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)  # style.save closed the figure's pyplot canvas
+    canvas.draw()
+    r = canvas.get_renderer()
+    leg = legend_ax.get_legend()
+    assert leg is not None
+    lb = leg.get_window_extent(r)
+    for ax in fig.axes:
+        assert not lb.overlaps(ax.get_window_extent(r)), ax
+    fb = fig.bbox
+    assert fb.x0 - 1 <= lb.x0 and lb.x1 <= fb.x1 + 1 and fb.y0 - 1 <= lb.y0 and lb.y1 <= fb.y1 + 1
+
+
+def _legend_texts(ax) -> list[str]:
+    leg = ax.get_legend()
+    return [t.get_text() for t in leg.get_texts()] if leg is not None else []
+
+
+def _line_of(ax, mu):
+    rgba = matplotlib.colors.to_rgba(style.mu_colour(mu))
+    hits = [ln for ln in ax.lines if matplotlib.colors.to_rgba(ln.get_color()) == rgba
+            and ln.get_linestyle() == "-"]
+    assert len(hits) == 1, (mu, len(hits))
+    return hits[0]
+
+
+def _load_measures(tmp_path, *, forces: bool):
+    rng = np.random.default_rng(5)
+    paths, tables = [], {}
+    for mu in (0.0, 1e-3, 0.1):
+        df = _measures(rng, 10, mu, np.linspace(0.6, 0.75, 10), np.linspace(0, 0.06, 10),
+                       forces=forces, n_particles=400)
+        if forces:
+            df.loc[(df["frame"] == 0), "total_persistence_force"] = 0.0  # empty frame
+        path = tmp_path / f"load_mu{mu:g}_measures.csv"
+        df.to_csv(path, index=False)
+        paths.append(str(path))
+        tables[mu] = df
+    return paths, tables
+
+
+@pytest.mark.parametrize("name,dim", [("fig03", 0), ("fig13", 1)])
+def test_tp_figures_plot_tp_of_the_forces_on_log_axes(tmp_path, captured, name, dim):
+    paths, tables = _load_measures(tmp_path, forces=True)
+    figures.make(name, {"load_measures": paths}, [str(tmp_path / f"{name}.png")], CONFIG)
+    fig = captured[-1]
+    ax_n, ax_t = fig.axes[:2]
+    for ax, net, tag in ((ax_n, "normal", "n"), (ax_t, "tangential", "t")):
+        assert ax.get_yscale() == "log"
+        assert f"TP{dim}_{tag}/N" in ax.get_ylabel() and "(forces)" in ax.get_ylabel()
+        g = tables[0.1]
+        g = g[(g["network"] == net) & (g["dim"] == dim)].sort_values("frame")
+        want = np.array(g["total_persistence_force"] / 400, dtype=float)
+        want[want <= 0] = np.nan
+        np.testing.assert_allclose(_line_of(ax, 0.1).get_ydata(), want, rtol=1e-9)
+    # tangential TP of the forces carries the factor mu of its force scale
+    g = tables[0.1]
+    g = g[(g["network"] == "tangential") & (g["dim"] == dim) & (g["frame"] == 3)]
+    scale = float(g["fn_mean"].iloc[0]) * 0.1
+    assert _line_of(ax_t, 0.1).get_ydata()[3] == pytest.approx(
+        float(g["total_persistence"].iloc[0]) * scale / 400)
+    assert not any("force scale missing" in t for t in _legend_texts(ax_t))
+    _legend_outside(fig, ax_t)
+
+
+def test_tp_figure_without_force_scale_says_so(tmp_path, captured):
+    paths, tables = _load_measures(tmp_path, forces=False)
+    figures.make("fig03", {"load_measures": paths}, [str(tmp_path / "fig03.png")], CONFIG)
+    fig = captured[-1]
+    ax_n, ax_t = fig.axes[:2]
+    assert "normalised" in ax_n.get_ylabel()
+    assert any("force scale missing" in t for t in _legend_texts(ax_t))
+    g = tables[1e-3]
+    g = g[(g["network"] == "normal") & (g["dim"] == 0)].sort_values("frame")
+    np.testing.assert_allclose(_line_of(ax_n, 1e-3).get_ydata(),
+                               g["total_persistence_per_particle"].to_numpy())
+
+
+def _zoom_inputs(tmp_path, *, kind: bool = True, rates=(RATE,), mus=(1e-4, 0.1)):
+    rng = np.random.default_rng(7)
+    out = {"zoom_series": [], "zoom_events": []}
+    for mu in mus:
+        for rate in rates:
+            tag = f"zoom_mu{mu:g}_rate{rate:g}"
+            zs = _series(rng, 200, 0.70, 0.705, 0.022, 0.026, mu)
+            zs["ek_ep"] *= (rate / RATE) ** 2
+            zs["ek"] = zs["ek_ep"] * zs["ep"]
+            if mu == 1.0:
+                zs["p_slide"] = np.where(np.arange(200) % 7 == 0, 0.0, 0.002)
+            zs.to_csv(tmp_path / f"{tag}_series.csv", index=False)
+            ev = _events(zs)
+            if not kind:
+                ev = ev.drop(columns="kind")
+            ev.to_csv(tmp_path / f"{tag}_events.csv", index=False)
+            out["zoom_series"].append(str(tmp_path / f"{tag}_series.csv"))
+            out["zoom_events"].append(str(tmp_path / f"{tag}_events.csv"))
+    return out
+
+
+def test_fig04_marks_events_not_the_start_transient(tmp_path, captured):
+    inputs = _zoom_inputs(tmp_path)
+    figures.make("fig04", inputs, [str(tmp_path / "fig04.png")], CONFIG)
+    fig = captured[-1]
+    ax = fig.axes[0]
+    marks = [ln for ln in ax.lines if ln.get_marker() == "v"]
+    assert len(marks) == 2  # one per mu
+    for mu, path in zip((1e-4, 0.1), inputs["zoom_events"], strict=True):
+        ev = pd.read_csv(path)
+        rgba = matplotlib.colors.to_rgba(style.mu_colour(mu))
+        (ln,) = [m for m in marks if matplotlib.colors.to_rgba(m.get_color()) == rgba]
+        np.testing.assert_allclose(ln.get_xdata(), ev.loc[ev["kind"] == "event", "p_peak"])
+    ev = pd.read_csv(inputs["zoom_events"][1])
+    tr = ev[ev["kind"] == "transient"].iloc[0]
+    zs = pd.read_csv(inputs["zoom_series"][1])
+    spans = [pa.get_bbox() for pa in ax.patches]
+    assert any(b.x0 == pytest.approx(zs["p"].min()) and b.x1 == pytest.approx(tr["p_end"])
+               for b in spans)
+    texts = _legend_texts(ax)
+    assert "start transient (excluded)" in texts and "event peak" in texts
+    _legend_outside(fig, ax)
+
+
+def test_fig04_without_kind_marks_every_row(tmp_path, captured):
+    inputs = _zoom_inputs(tmp_path, kind=False, mus=(0.1,))
+    figures.make("fig04", inputs, [str(tmp_path / "fig04.png")], CONFIG)
+    ax = captured[-1].axes[0]
+    (marks,) = [ln for ln in ax.lines if ln.get_marker() == "v"]
+    assert len(marks.get_xdata()) == 2
+    assert not ax.patches and "start transient (excluded)" not in _legend_texts(ax)
+
+
+def test_fig05_states_contact_counts(tmp_path, captured):
+    full = fabricate(tmp_path / "a")
+    inputs = _inputs_for("fig05", full)
+    figures.make("fig05", inputs, [str(tmp_path / "fig05.png")], CONFIG)
+    fig = captured[-1]
+    ax3 = next(a for a in fig.axes if a.name == "3d")
+    title = ax3.get_legend().get_title().get_text()
+    assert "25 contacts gained, 150 lost" in title and "A = frame 8, B = frame 12" in title
+    ax = fig.axes[0]
+    assert {"A", "B"} <= {t.get_text().strip() for t in ax.texts}
+    # without the contact columns: particles counted, and the figure says so
+    path = inputs["event_particles"][0]
+    bare = pd.read_csv(path, comment="#").drop(columns=["contacts_gained", "contacts_lost"])
+    bare.to_csv(path, index=False)
+    figures.make("fig05", inputs, [str(tmp_path / "fig05b.png")], CONFIG)
+    ax3 = next(a for a in captured[-1].axes if a.name == "3d")
+    title = ax3.get_legend().get_title().get_text()
+    n_gain = int(bare["gained"].sum())
+    assert f"{n_gain} particles gain" in title and "contact counts not in the table" in title
+
+
+def test_fig06_four_rates_and_the_base_line_slope(tmp_path, captured):
+    rates = (1e-4, 1e-5, 1e-6, 1e-7)
+    inputs = _zoom_inputs(tmp_path, rates=rates, mus=(0.1,))
+    config = {**CONFIG, "zoom": {**CONFIG["zoom"], "extra_rates": [1e-4, 1e-5, 1e-7]}}
+    figures.make("fig06", {"zoom_series": inputs["zoom_series"]},
+                 [str(tmp_path / "fig06.png")], config)
+    fig = captured[-1]
+    ax, axb = fig.axes[:2]
+    colours = [matplotlib.colors.to_rgba(ln.get_color()) for ln in ax.lines]
+    assert len(colours) == 4 and len(set(colours)) == 4
+    assert axb.get_xscale() == "log" and axb.get_yscale() == "log"
+    texts = _legend_texts(axb)
+    fit = [t for t in texts if "slope" in t]
+    assert len(fit) == 1
+    slope = float(fit[0].split("slope $")[1].split("$")[0])
+    assert slope == pytest.approx(2.0, abs=0.1)  # the series scale as rate**2
+    assert not any("not run" in t for t in texts)
+    _legend_outside(fig, axb)
+
+
+def test_fig07_log_axis_and_legend_outside(tmp_path, captured):
+    inputs = _zoom_inputs(tmp_path, mus=(1e-4, 0.1, 1.0))
+    figures.make("fig07", {"zoom_series": inputs["zoom_series"]},
+                 [str(tmp_path / "fig07.png")], CONFIG)
+    fig = captured[-1]
+    ax = fig.axes[0]
+    assert ax.get_yscale() == "log"
+    y1 = _line_of(ax, 1.0).get_ydata()
+    assert np.isnan(y1[0]) and y1[1] == pytest.approx(0.002)  # zeros left out, not clipped
+    lo, _ = ax.get_ylim()
+    assert lo < 0.002
+    _legend_outside(fig, ax)
+
+
+def test_fig02_legend_outside(tmp_path, captured):
+    full = fabricate(tmp_path / "a")
+    figures.make("fig02", _inputs_for("fig02", full), [str(tmp_path / "fig02.png")], CONFIG)
+    fig = captured[-1]
+    _legend_outside(fig, fig.axes[1])

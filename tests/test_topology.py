@@ -254,6 +254,26 @@ def test_force_networks_normalisation_and_mu0():
     assert not empty["normal"].exists and not empty["tangential"].exists
 
 
+def test_measures_carry_tp_of_the_forces_themselves():
+    """Scaling every force by 3 leaves the normalised TP alone and triples TP of the forces;
+    the force scale is <f_n> (normal) and mu <f_n> (tangential), over loaded contacts."""
+    c = _contacts()
+    c.loc[c.index[:5], "fn"] = -0.1  # unloaded contacts are not edges and not in <f_n>
+    big = c.copy()
+    big[["fn", "ft"]] *= 3.0
+    tabs = [T.measures_table({0: T.FrameTopology(x, mu=0.2, n_particles=300).compute()})
+            for x in (c, big)]
+    mean_fn = c.fn[c.fn > 0].mean()
+    a, b = tabs
+    assert np.allclose(a.loc[a.network == "normal", "force_scale"], mean_fn, rtol=1e-14)
+    assert np.allclose(a.loc[a.network == "tangential", "force_scale"], 0.2 * mean_fn,
+                       rtol=1e-14)
+    np.testing.assert_allclose(a.total_persistence_force, a.total_persistence * a.force_scale)
+    np.testing.assert_allclose(b.total_persistence, a.total_persistence, rtol=1e-12)
+    np.testing.assert_allclose(b.total_persistence_force, 3.0 * a.total_persistence_force,
+                               rtol=1e-12)
+
+
 def test_frame_topology_and_tables(tmp_path):
     frames = {}
     for f in range(3):

@@ -1,12 +1,21 @@
 # What accuracy costs in time: `snakemake --cores 2 accuracy` (not part of `all`).
 
 ACC = f"{RESULTS}/accuracy"
-KNOBS = ["time_step", "loading_rate", "system_size", "output_interval", "distance_tolerance"]
+KNOBS = [
+    "time_step",
+    "loading_rate",
+    "system_size",
+    "output_interval",
+    "distance_tolerance",
+    "preparation",
+]
 ZOOM01 = f"{RESULTS}/sim/zoom_mu0.1_rate{ZOOM_RATE}.h5"
 
 
 rule accuracy_knob:
-    """Error and cost of one fidelity knob (small simulations or the mu = 0.1 zoom run)."""
+    """Error and cost of one fidelity knob (small simulations or the mu = 0.1 zoom run); the
+    preparation knob: phi_j, phi(p_z), C(p_z), E_k/E_p(p_z) against Table 1 for each choice of
+    the common start."""
     input:
         zoom=lambda wc: [ZOOM01] if wc.knob in ("output_interval", "distance_tolerance") else [],
     output:

@@ -25,10 +25,12 @@ rule zoom_frames:
     output:
         frames=f"{RESULTS}/analysis/zoom_mu{{mu}}_rate{{rate}}_frames.csv",
         events=f"{RESULTS}/analysis/zoom_mu{{mu}}_rate{{rate}}_events.csv",
+        summary=f"{RESULTS}/analysis/zoom_mu{{mu}}_rate{{rate}}_event_summary.csv",
     log:
         f"{RESULTS}/logs/zoom_frames_mu{{mu}}_rate{{rate}}.log",
     params:
         kind="frames",
+        events=config["events"],
     script:
         "../scripts/analysis.py"
 
@@ -72,10 +74,12 @@ rule table1_data:
 
 
 rule event_particles:
-    """Particles gaining / losing contacts across the largest event of mu = 0.1 (Fig. 5b)."""
+    """Particles gaining / losing contacts from before to after the largest event of mu = 0.1,
+    its decay included (Fig. 5b)."""
     input:
         run=f"{RESULTS}/sim/zoom_mu0.1_rate{ZOOM_RATE}.h5",
         frames=f"{RESULTS}/analysis/zoom_mu0.1_rate{ZOOM_RATE}_frames.csv",
+        events=f"{RESULTS}/analysis/zoom_mu0.1_rate{ZOOM_RATE}_events.csv",
     output:
         f"{RESULTS}/analysis/event_particles.csv",
     log:

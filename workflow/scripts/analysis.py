@@ -4,7 +4,7 @@ import sys
 
 import pandas as pd
 
-from packings.analysis import detect_events, window_averages
+from packings.analysis import EventParams, event_summary, events_of_series, window_averages
 from packings.analysis.events import event_particles
 from packings.analysis.runs import frame_table, series_table
 from packings.analysis.tables import table1
@@ -19,7 +19,9 @@ with open(sm.log[0], "w") as log:
         frames = frame_table(sm.input.run)
         frames.to_csv(sm.output.frames, index=False)
         series = series_table(sm.input.run)
-        detect_events(series["p"], series["ek_ep"]).to_csv(sm.output.events, index=False)
+        events = events_of_series(series, EventParams.from_config(sm.params.events))
+        events.to_csv(sm.output.events, index=False)
+        event_summary(series, events).to_csv(sm.output.summary, index=False)
     elif kind == "window":
         parts = []
         for mu, f, m, d in zip(sm.params.mus, sm.input.frames, sm.input.measures,
@@ -35,6 +37,6 @@ with open(sm.log[0], "w") as log:
                                                               strict=True)}
         table1(series, float(sm.params.loading_rate)).to_csv(sm.output[0], index=False)
     elif kind == "event_particles":
-        event_particles(sm.input.run, pd.read_csv(sm.input.frames)).to_csv(sm.output[0],
-                                                                           index=False)
+        event_particles(sm.input.run, pd.read_csv(sm.input.frames),
+                        pd.read_csv(sm.input.events)).to_csv(sm.output[0], index=False)
     print(f"{kind}: wrote {list(sm.output)}", file=log)

@@ -56,7 +56,7 @@ def topology_of_run(run: str | Path, diagrams_out: str | Path | None = None,
     mu = float(meta.get("mu", 0.0))
     count = n_frames(run)
     topo = []
-    extra: dict[str, dict] = {"p": {}, "phi": {}, "step": {}}
+    extra: dict[str, dict] = {"p": {}, "phi": {}, "step": {}, "fn_mean": {}}
     series = read_series(run).sort_values("step")
     h5 = create_diagrams_file(diagrams_out) if diagrams_out else None
     t0 = time.perf_counter()
@@ -70,6 +70,8 @@ def topology_of_run(run: str | Path, diagrams_out: str | Path | None = None,
             extra["p"][k] = float(near["p"]) if near is not None else float("nan")
             extra["phi"][k] = fr["phi"]
             extra["step"][k] = int(fr["step"])
+            # <f_n> over the loaded contacts: the force scale of the normalised networks
+            extra["fn_mean"][k] = ft.networks["normal"].scale
             if h5 is not None:
                 write_diagrams(h5.create_group(f"frame{k:06d}"), ft, step=int(fr["step"]),
                                phi=fr["phi"], p=extra["p"][k])

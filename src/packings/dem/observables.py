@@ -127,6 +127,22 @@ def contact_table(x, rad, box, nstart, nj, canon, fpair, hist, slide, has_hist):
 
 
 @nb.njit(cache=True)
+def load_pair_forces(nstart, nj, pairs, values, fpair):
+    """Put stored pair forces of contacts (i < j) into the matching list slots."""
+    for q in range(pairs.shape[0]):
+        i = pairs[q, 0]
+        j = pairs[q, 1]
+        if i > j:
+            i, j = j, i
+        for k in range(nstart[i], nstart[i + 1]):
+            if nj[k] == j:
+                fpair[k, 0] = values[q, 0]
+                fpair[k, 1] = values[q, 1]
+                fpair[k, 2] = values[q, 2]
+                break
+
+
+@nb.njit(cache=True)
 def load_springs(nstart, nj, pairs, springs, sliding, hist, slide):
     """Put stored springs of contacts (i < j) into the matching list slots."""
     missing = 0

@@ -1,4 +1,5 @@
-"""Initial states: random non-overlapping placement, particle files, restarts."""
+"""Initial states: random non-overlapping placement (by sequential addition at low density, or
+by overlap removal directly at the target density), particle files, restarts."""
 
 from __future__ import annotations
 
@@ -196,6 +197,262 @@ def random_placement(count: int, d_min: float, d_max: float, phi: float, seed: i
     perm = spatial_order(x, box)
     return State(x=np.ascontiguousarray(x[perm]), v=np.zeros((count, 3)), d=d[perm].copy(),
                  box=box, box0=box)
+
+
+@nb.njit(cache=True, nogil=True)
+def _overlap_forces(x, rs_grow, d, box, ncell, head, nxt, f):
+    """Forces f = -grad E of the harmonic overlap energy E = sum 1/2 (g rs - r)^2 over pairs
+    closer than g rs (rs = (d_i + d_j)/2, g = `rs_grow`), through a linked cell list of
+    `ncell`^3 cells (all pairs when ncell < 3). Returns (E, largest (rs - r)/rs, the true
+    relative overlap, <= 0 when no pair overlaps)."""
+    n = x.shape[0]
+    f[:, :] = 0.0
+    energy = 0.0
+    worst = -1.0
+    if ncell >= 3:
+        size = box / ncell
+        head[:] = -1
+        for i in range(n):
+            c0 = min(int(x[i, 0] / size), ncell - 1)
+            c1 = min(int(x[i, 1] / size), ncell - 1)
+            c2 = min(int(x[i, 2] / size), ncell - 1)
+            c = (c0 * ncell + c1) * ncell + c2
+            nxt[i] = head[c]
+            head[c] = i
+    for i in range(n):
+        if ncell >= 3:
+            size = box / ncell
+            c0 = min(int(x[i, 0] / size), ncell - 1)
+            c1 = min(int(x[i, 1] / size), ncell - 1)
+            c2 = min(int(x[i, 2] / size), ncell - 1)
+            reach = 27
+        else:
+            c0 = c1 = c2 = 0
+            reach = 1
+        for s in range(reach):
+            if ncell >= 3:
+                a = (c0 + s // 9 - 1) % ncell
+                b = (c1 + (s // 3) % 3 - 1) % ncell
+                c = (c2 + s % 3 - 1) % ncell
+                j = head[(a * ncell + b) * ncell + c]
+            else:
+                j = i + 1
+            while j >= 0 and j < n:
+                if j > i:
+                    dx = x[i, 0] - x[j, 0]
+                    dy = x[i, 1] - x[j, 1]
+                    dz = x[i, 2] - x[j, 2]
+                    dx -= box * math.floor(dx / box + 0.5)
+                    dy -= box * math.floor(dy / box + 0.5)
+                    dz -= box * math.floor(dz / box + 0.5)
+                    rs = 0.5 * (d[i] + d[j])
+                    reach2 = rs * rs_grow
+                    r2 = dx * dx + dy * dy + dz * dz
+                    if r2 < reach2 * reach2:
+                        r = math.sqrt(r2)
+                        delta = reach2 - r
+                        energy += 0.5 * delta * delta
+                        rel = (rs - r) / rs
+                        if rel > worst:
+                            worst = rel
+                        if r > 0.0:
+                            g = delta / r
+                            f[i, 0] += g * dx
+                            f[i, 1] += g * dy
+                            f[i, 2] += g * dz
+                            f[j, 0] -= g * dx
+                            f[j, 1] -= g * dy
+                            f[j, 2] -= g * dz
+                j = nxt[j] if ncell >= 3 else j + 1
+    return energy, worst
+
+
+# FIRE (Bitzek et al., PRL 97, 170201, 2006) with its published parameters, unit masses; the
+# largest step stays below the stability bound 2/sqrt(k_eff) of ~12 unit springs on a particle
+FIRE_DT0, FIRE_DT_MAX, FIRE_N_MIN = 0.05, 0.25, 5
+FIRE_F_INC, FIRE_F_DEC, FIRE_ALPHA0, FIRE_F_ALPHA = 1.1, 0.5, 0.1, 0.99
+# below jamming the overlap energy falls to zero exponentially (~150 steps at phi = 0.5, ~1400
+# at 0.63 from uniform random positions); one that has not fallen tenfold in a window of steps
+# has settled at a jammed minimum
+FIRE_STALL_WINDOW, FIRE_STALL_FACTOR = 5000, 0.1
+
+
+@nb.njit(cache=True, nogil=True)
+def _fire_relax(x, v, f, d, box, ncell, head, nxt, rs_grow, tolerance, fire, iterations):
+    """Up to `iterations` FIRE steps minimising the overlap energy of `_overlap_forces` at fixed
+    box, stopping as soon as no pair overlaps by more than `tolerance` of its contact
+    distance. Resumable: the integrator's state (dt, alpha, steps since P < 0, steps done,
+    energy at the last window start) lives in `fire` and v. Returns (status, E, worst
+    relative overlap): status 0 (done), 1 (`iterations` used up) or 2 (stalled: E fell less
+    than tenfold over the last FIRE_STALL_WINDOW steps)."""
+    n = x.shape[0]
+    energy, worst = _overlap_forces(x, rs_grow, d, box, ncell, head, nxt, f)
+    for _ in range(iterations):
+        if worst <= tolerance:
+            return 0, energy, worst
+        dt, alpha = fire[0], fire[1]
+        power = 0.0
+        vv = 0.0
+        ff = 0.0
+        for i in range(n):
+            for k in range(3):
+                power += f[i, k] * v[i, k]
+                vv += v[i, k] * v[i, k]
+                ff += f[i, k] * f[i, k]
+        if power > 0.0:
+            mix = alpha * math.sqrt(vv / ff) if ff > 0.0 else 0.0
+            for i in range(n):
+                for k in range(3):
+                    v[i, k] = (1.0 - alpha) * v[i, k] + mix * f[i, k]
+            if fire[2] > FIRE_N_MIN:
+                dt = min(dt * FIRE_F_INC, FIRE_DT_MAX)
+                alpha *= FIRE_F_ALPHA
+            fire[2] += 1.0
+        else:
+            v[:, :] = 0.0
+            dt *= FIRE_F_DEC
+            alpha = FIRE_ALPHA0
+            fire[2] = 0.0
+        fire[0], fire[1] = dt, alpha
+        for i in range(n):
+            for k in range(3):
+                v[i, k] += dt * f[i, k]
+                xi = x[i, k] + dt * v[i, k]
+                xi -= box * math.floor(xi / box)
+                x[i, k] = xi if xi < box else 0.0
+        fire[3] += 1.0
+        energy, worst = _overlap_forces(x, rs_grow, d, box, ncell, head, nxt, f)
+        if fire[3] % FIRE_STALL_WINDOW == 0.0:
+            if fire[4] > 0.0 and energy > FIRE_STALL_FACTOR * fire[4] and worst > tolerance:
+                return 2, energy, worst
+            fire[4] = energy
+    return (0 if worst <= tolerance else 1), energy, worst
+
+
+# particle-iterations per compiled minimisation call (~1 us each on the reference machine: ~0.3 s
+# a call), so that a stop request is answered between calls; and the iteration budget of the
+# whole minimisation (N = 1000 at phi = 0.5: ~150 iterations, 0.14 s)
+FIRE_BATCH = 1 << 18
+FIRE_MAX_ITERATIONS = 200000
+
+
+def _remove_overlaps(x, d, box, tolerance, should_stop=None):
+    """Minimise the harmonic overlap energy of positions `x` (changed in place) at fixed box
+    until no pair overlaps by more than `tolerance` of its contact distance; the energy is
+    that of diameters grown by (1 + tolerance), so the minimisation aims at small gaps.
+    Returns (iterations, worst relative overlap); the result does not depend on FIRE_BATCH.
+    Raises ConfigError when FIRE_MAX_ITERATIONS do not get there (a jammed volume fraction)."""
+    n = x.shape[0]
+    grow = 1.0 + tolerance
+    ncell = int(box / (grow * d.max()))
+    ncell = ncell if ncell >= 3 else 1
+    head = np.full(ncell**3, -1, dtype=np.int64)
+    nxt = np.full(n, -1, dtype=np.int64)
+    v = np.zeros_like(x)
+    f = np.zeros_like(x)
+    fire = np.array([FIRE_DT0, FIRE_ALPHA0, 0.0, 0.0, 0.0])
+    batch = max(1, FIRE_BATCH // max(n, 1))
+    while True:
+        if should_stop is not None and should_stop():
+            raise Interrupted("stopped during the random placement (nothing to save); rerun "
+                              "to start again")
+        left = FIRE_MAX_ITERATIONS - int(fire[3])
+        status, energy, worst = _fire_relax(x, v, f, d, box, ncell, head, nxt, grow, tolerance,
+                                            fire, min(batch, left))
+        if status == 0:
+            return int(fire[3]), float(worst)
+        if status == 2 or int(fire[3]) >= FIRE_MAX_ITERATIONS:
+            raise ConfigError(
+                f"random placement: overlaps still {worst:.3g} of the contact distance after "
+                f"{int(fire[3])} minimisation steps (allowed: initial.overlap_tolerance "
+                f"= {tolerance:g}); the volume fraction is too close to jamming for "
+                "'placement: random': lower initial.phi or use 'placement: compress'")
+
+
+def overlap_free_placement(count: int, d_min: float, d_max: float, phi: float, seed: int,
+                           tolerance: float = 1e-6, should_stop=None) -> tuple[State, dict]:
+    """Random placement directly at volume fraction `phi` (also above the ~0.38 limit of random
+    sequential addition): uniform random positions, then the harmonic overlap energy minimised
+    at fixed box (FIRE) until no pair overlaps by more than `tolerance` of its contact
+    distance. Diameters as `random_placement` draws them for the same seed; velocities zero;
+    particles numbered as there (`spatial_order`). Bit for bit repeatable from the seed.
+    Returns (State, {"iterations", "max_overlap"}), max_overlap the largest remaining relative
+    overlap (0 when no pair touches). `should_stop()`, asked between compiled calls, raises
+    Interrupted when true."""
+    d = random_diameters(count, d_min, d_max, seed)
+    box = float((np.sum(np.pi * d**3 / 6.0) / phi) ** (1.0 / 3.0))
+    if box <= 2.0 * d.max():
+        raise ConfigError(
+            f"particles.count = {count} at phi = {phi} gives a box of {box:.3g}, below twice "
+            f"the largest diameter {d.max():.3g}; use more particles or set box.length")
+    rng = np.random.default_rng([seed, 2])
+    x = rng.random((count, 3)) * box
+    x[x >= box] = 0.0
+    iterations, worst = _remove_overlaps(x, d, box, tolerance, should_stop)
+    perm = spatial_order(x, box)
+    state = State(x=np.ascontiguousarray(x[perm]), v=np.zeros((count, 3)), d=d[perm].copy(),
+                  box=box, box0=box, w=np.zeros((count, 3)))
+    return state, {"iterations": iterations, "max_overlap": max(0.0, worst)}
+
+
+PLACEMENTS = ("compress", "random")
+KINETIC_STATES = ("as_compressed", "quenched", "relaxed")
+RELAX_STOPS = ("ek_ep", "ek", "duration")
+PREPARATION_KEYS = ("placement", "kinetic", "relax_until", "relax_max_duration",
+                    "overlap_tolerance")
+DEFAULT_OVERLAP_TOLERANCE = 1e-6
+DEFAULT_RELAX_MAX_DURATION = 1e4
+
+
+def preparation_options(init: dict) -> dict:
+    """The preparation a scene's `initial` block asks for, with defaults (placement compress,
+    kinetic as_compressed, overlap_tolerance 1e-6, relax_max_duration 1e4); ConfigError naming
+    the key, its value and what is allowed for a key that does not fit the others."""
+    given = [k for k in PREPARATION_KEYS if k in init]
+    if "phi" not in init:
+        if given:
+            start = "file" if "file" in init else "restart"
+            raise ConfigError(f"key 'initial.{given[0]}' = {init[given[0]]!r} applies to a random "
+                              f"start (initial.phi) only, not to initial.{start}; remove it")
+        return {}
+    placement = init.get("placement", "compress")
+    kinetic = init.get("kinetic", "as_compressed")
+    for key, value, allowed in (("placement", placement, PLACEMENTS),
+                                ("kinetic", kinetic, KINETIC_STATES)):
+        if value not in allowed:
+            raise ConfigError(f"key 'initial.{key}' has value {value!r}; allowed: one of "
+                              f"{', '.join(allowed)}")
+    if "overlap_tolerance" in init and placement != "random":
+        raise ConfigError(f"key 'initial.overlap_tolerance' = {init['overlap_tolerance']} "
+                          f"applies to 'placement: random' only (placement is {placement!r}); "
+                          "remove it or set placement: random")
+    tolerance = float(init.get("overlap_tolerance", DEFAULT_OVERLAP_TOLERANCE))
+    if not 0.0 < tolerance <= 0.01:
+        raise ConfigError(f"key 'initial.overlap_tolerance' has value {tolerance}; allowed: "
+                          "> 0 and <= 0.01")
+    opts = {"placement": placement, "kinetic": kinetic, "overlap_tolerance": tolerance}
+    if kinetic != "relaxed":
+        for key in ("relax_until", "relax_max_duration"):
+            if key in init:
+                raise ConfigError(f"key 'initial.{key}' = {init[key]!r} applies to 'kinetic: "
+                                  f"relaxed' only (kinetic is {kinetic!r}); remove it or set "
+                                  "kinetic: relaxed")
+        return opts
+    until = init.get("relax_until")
+    if not isinstance(until, dict) or len(until) != 1 or next(iter(until)) not in RELAX_STOPS:
+        raise ConfigError(f"key 'initial.kinetic' = 'relaxed' needs 'initial.relax_until' with "
+                          f"exactly one of {', '.join(RELAX_STOPS)} (got {until!r})")
+    (kind, target), = until.items()
+    if not float(target) > 0.0:
+        raise ConfigError(f"key 'initial.relax_until.{kind}' has value {target!r}; allowed: > 0")
+    if kind == "duration" and "relax_max_duration" in init:
+        raise ConfigError(f"key 'initial.relax_max_duration' = {init['relax_max_duration']} "
+                          "bounds a relax_until ek_ep or ek threshold; with relax_until."
+                          "duration leave it out")
+    longest = float(init.get("relax_max_duration", DEFAULT_RELAX_MAX_DURATION))
+    if not longest > 0.0:
+        raise ConfigError(f"key 'initial.relax_max_duration' has value {longest}; allowed: > 0")
+    return {**opts, "relax_until": {kind: float(target)}, "relax_max_duration": longest}
 
 
 def state_from_csv(path, box: float) -> State:

@@ -235,7 +235,12 @@ def run_protocol(sim: Simulation, protocol: list[dict], output: dict, sink: Sink
             every_series = _interval_steps(output.get("series_every"), sim.dt, erate, "series_every")
             every_frame = _interval_steps(output.get("frames_every"), sim.dt, erate, "frames_every")
             n_steps = _fixed_steps(kind, target, erate, sim.dt)
-            if kind == "phi" and resuming:
+            p_target = float(target) if kind == "pressure" else 0.0
+            # after the stop, on to the next frame of the grid: the last interval is a full one
+            to_grid = bool(stage.get("end_on_frame")) and sink is not None and every_frame
+            if resuming and to_grid and int(resume["n_steps"]) > 0:
+                n_steps, p_target = int(resume["n_steps"]), 0.0
+            elif kind == "phi" and resuming:
                 n_steps = int(resume["n_steps"])
             elif kind == "phi":
                 n_steps = _steps_to_phi(idx, float(target), st.phi(), erate, sim.dt)
@@ -246,7 +251,6 @@ def run_protocol(sim: Simulation, protocol: list[dict], output: dict, sink: Sink
                     sink.frame(sim.frame(idx, "start"))
             progress.start_stage(sim, k, len(protocol), stage, n_steps)
             done_in_stage = int(resume["done"]) if resuming else 0
-            p_target = float(target) if kind == "pressure" else 0.0
             while True:
                 if n_steps is not None and done_in_stage >= n_steps:
                     break
@@ -262,7 +266,10 @@ def run_protocol(sim: Simulation, protocol: list[dict], output: dict, sink: Sink
                 done, status = sim.advance(chunk, erate, p_target)
                 governor.record(threads, done, time.perf_counter() - t_chunk)
                 done_in_stage += done
-                if status == 2:
+                if status == 2 and to_grid:
+                    n_steps, p_target = done_in_stage + (-done_in_stage) % every_frame, 0.0
+                    status = 0
+                elif status == 2:
                     break
                 if sink is not None:
                     if every_series and done_in_stage % every_series == 0:

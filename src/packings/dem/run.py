@@ -4,6 +4,7 @@ meets I/O (reading initial files, writing the run file)."""
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import signal
 import sys
@@ -11,6 +12,7 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from packings.config import ConfigError
@@ -27,50 +29,177 @@ from packings.dem.engine import (
     run_protocol,
 )
 from packings.dem.kernels import describe
-from packings.dem.prepare import random_placement, state_from_csv
+from packings.dem.prepare import (
+    overlap_free_placement,
+    preparation_options,
+    random_placement,
+    state_from_csv,
+)
 from packings.dem.runtime import active_layer, check_threading_layer
 from packings.dem.scene import Scene, load_scene
 from packings.dem.state import state_from_checkpoint, state_from_frame
 
+# steps between the checks of a relaxed start's stop (E_k/E_p, E_k per particle or its duration):
+# 0.4 of the shortest contact duration at the default time step
+RELAX_CHECK_STEPS = 20
+
 
 def prepare_random(scene: Scene, threads: int | None = None, log=None, stop=None,
-                   checkpoint=None, resume: tuple | None = None) -> State:
-    """Random placement at low density, then frictionless compression to initial.phi.
+                   checkpoint=None, resume: tuple | None = None,
+                   record: dict | None = None) -> State:
+    """The frictionless packing at initial.phi that a run starts from (see the `initial` block
+    of the scene schema): placed (initial.placement: random placement at phi_start and
+    compression, or overlap-free placement directly at phi), held for initial.relax, then given
+    the kinetic state initial.kinetic (as compressed, quenched to rest, or relaxed at fixed
+    volume until initial.relax_until).
 
     `stop()` is asked between compiled calls of the placement; `checkpoint(position)` (see
-    `run_protocol`) saves the compression and may stop it; `resume` = (state, position)
-    continues a compression from such a checkpoint."""
+    `run_protocol`) saves the compression and relaxation and may stop them; `resume` = (state,
+    position) continues from such a checkpoint. `record`, a dict, receives what was done (the
+    run file's `preparation` attribute)."""
     init = scene.raw["initial"]
-    part = scene.raw["particles"]
+    opts = preparation_options(init)
+    rec = {"placement": opts["placement"], "kinetic": opts["kinetic"]}
     if resume is None:
-        if log is not None:
-            print(f"preparing: random placement of {int(part['count'])} particles at phi = "
-                  f"{float(init['phi_start'])}", file=log, flush=True)
-        state = random_placement(int(part["count"]), float(part["diameter_min"]),
-                                 float(part["diameter_max"]), float(init["phi_start"]),
-                                 int(part["seed"]), should_stop=stop)
-        position = None
+        state, position = _place(scene, opts, stop, log, rec), None
     else:
         state, position = resume
+        rec["resumed"] = True  # what the placement reported is not in the checkpoint
     frictionless = fx.choose_effects({**scene.contact, "mu": 0.0}, scene.background)
     sim = Simulation(scene, state, threads=threads, effects=frictionless)
     if checkpoint is not None:
         checkpoint.sim = sim
-    protocol = [{"strain_rate": float(init["strain_rate"]), "until": {"phi": float(init["phi"])}}]
+    protocol = []
+    if opts["placement"] == "compress":
+        protocol.append({"strain_rate": float(init["strain_rate"]),
+                         "until": {"phi": float(init["phi"])}})
+        if log is not None:
+            print(f"preparing: frictionless compression to phi = {float(init['phi'])}",
+                  file=log, flush=True)
     if float(init.get("relax", 0.0)) > 0:
         protocol.append({"strain_rate": 0.0, "until": {"duration": float(init["relax"])}})
-    if log is not None:
-        print(f"preparing: frictionless compression to phi = {float(init['phi'])}", file=log,
-              flush=True)
     summary = run_protocol(sim, protocol, {}, None, Progress(enabled=log is not None,
                                                              stream=log, label="preparation"),
                            resume=position, checkpoint=checkpoint)
     if log is not None:
         print(f"prepared phi = {state.phi():.5f} in {summary['steps']} steps", file=log)
+    stages = len(protocol)
+    if opts["kinetic"] == "relaxed":
+        rec["relax"] = _relax(sim, opts, stages, position, checkpoint, log)
+        stages += 1
+    elif opts["kinetic"] == "quenched":
+        state.v[:] = 0.0
+        if state.w is not None:
+            state.w[:] = 0.0
+    rec.update(_start_record(sim))
     if checkpoint is not None:  # the prepared packing is kept until the run's own checkpoint
-        checkpoint.save({"stage": len(protocol), "done": 0, "n_steps": 0})
+        checkpoint.save({"stage": stages, "done": 0, "n_steps": 0})
+    if record is not None:
+        record.update(rec)
     # the frictional stages start from this configuration with fresh forces and springs
     return state.configuration(copy=False)
+
+
+def _place(scene: Scene, opts: dict, stop, log, rec: dict) -> State:
+    """The particles of a random start, before compression or relaxation."""
+    init = scene.raw["initial"]
+    part = scene.raw["particles"]
+    count, seed = int(part["count"]), int(part["seed"])
+    d_min, d_max = float(part["diameter_min"]), float(part["diameter_max"])
+    if opts["placement"] == "compress":
+        if log is not None:
+            print(f"preparing: random placement of {count} particles at phi = "
+                  f"{float(init['phi_start'])}", file=log, flush=True)
+        return random_placement(count, d_min, d_max, float(init["phi_start"]), seed,
+                                should_stop=stop)
+    if log is not None:
+        print(f"preparing: overlap-free random placement of {count} particles at phi = "
+              f"{float(init['phi'])}", file=log, flush=True)
+    state, info = overlap_free_placement(count, d_min, d_max, float(init["phi"]), seed,
+                                         tolerance=opts["overlap_tolerance"], should_stop=stop)
+    rec.update({"overlap_tolerance": opts["overlap_tolerance"],
+                "placement_iterations": info["iterations"],
+                "placement_max_overlap": info["max_overlap"]})
+    return state
+
+
+def _kinetic_energy(sim: Simulation) -> float:
+    """Translational plus rotational kinetic energy (as the series' ek + er)."""
+    st = sim.state
+    ek = 0.5 * float(np.sum(sim.mass * np.einsum("ij,ij->i", st.v, st.v)))
+    if sim.rotation:
+        ek += 0.5 * float(np.sum(sim.inertia * np.einsum("ij,ij->i", sim.w, sim.w)))
+    return ek
+
+
+def _ratio(ek: float, ep: float) -> float:
+    """E_k/E_p; with E_p = 0 (a gas between collisions) 0 when E_k = 0 too, else inf."""
+    if ep > 0.0:
+        return ek / ep
+    return 0.0 if ek == 0.0 else math.inf
+
+
+def _relax_value(sim: Simulation, kind: str) -> float:
+    if kind == "ek":
+        return _kinetic_energy(sim) / sim.state.n
+    row = sim.observe(0.0, -1)
+    return _ratio(row["ek"] + row["er"], row["ep"])
+
+
+def _finite(value):
+    return None if value is None or not math.isfinite(value) else float(value)
+
+
+def _relax(sim: Simulation, opts: dict, stage: int, position: dict | None, checkpoint,
+           log) -> dict:
+    """Run at strain rate 0 (frictionless) until initial.relax_until: E_k/E_p <= X, E_k per
+    particle <= X (checked every RELAX_CHECK_STEPS steps and before the first), or for a
+    duration; at most initial.relax_max_duration. Resumes inside the stage from a checkpoint
+    `position` of stage `stage`. Returns what happened: the stop, whether it was reached,
+    steps and time, the checked value at the stop and one check earlier."""
+    (kind, target), = opts["relax_until"].items()
+    longest = target if kind == "duration" else opts["relax_max_duration"]
+    limit = max(1, int(round(longest / sim.dt)))
+    out = {"until": {kind: target}, "max_duration": longest}
+    if position is not None and int(position["stage"]) > stage:
+        return {**out, "done_before_the_resume": True}
+    done = int(position["done"]) if position is not None and int(position["stage"]) == stage \
+        else 0
+    if log is not None:
+        print(f"preparing: relaxing at fixed volume until {kind} = {target:g} (at most t = "
+              f"{longest:g})", file=log, flush=True)
+    previous = None
+    value = None if kind == "duration" else _relax_value(sim, kind)
+    reached = kind != "duration" and value <= target
+    while not reached and done < limit:
+        chunk = min(RELAX_CHECK_STEPS, limit - done)
+        sim.advance(chunk, 0.0)
+        done += chunk
+        if kind == "duration":
+            reached = done >= limit
+        else:
+            previous, value = value, _relax_value(sim, kind)
+            reached = value <= target
+        if checkpoint is not None and checkpoint({"stage": stage, "done": done, "n_steps": 0}):
+            raise Interrupted(f"stopped at step {sim.state.step} (relaxing the preparation); "
+                              "rerun to continue")
+    sim.check_finite()
+    if log is not None:
+        state = "reached" if reached else "not reached (stopped at relax_max_duration)"
+        print(f"relaxed for t = {done * sim.dt:.6g} ({done} steps): {kind} = {target:g} "
+              f"{state}" + ("" if value is None else f", {kind} = {value:.4g}"), file=log,
+              flush=True)
+    return {**out, "reached": bool(reached), "steps": done, "time": done * sim.dt,
+            "value": _finite(value), "previous_value": _finite(previous)}
+
+
+def _start_record(sim: Simulation) -> dict:
+    """Energies and overlaps of the prepared packing (the start of the frictional loading)."""
+    row = sim.observe(0.0, -1)
+    ek = row["ek"] + row["er"]
+    return {"phi": float(row["phi"]), "ek": float(ek), "ep": float(row["ep"]),
+            "ek_ep": _finite(_ratio(ek, row["ep"])), "max_overlap": float(row["max_overlap"]),
+            "steps": int(sim.state.step)}
 
 
 def restart_state(path: str | Path, k: int = -1) -> tuple[State, dict]:
@@ -82,8 +211,12 @@ def restart_state(path: str | Path, k: int = -1) -> tuple[State, dict]:
 
 
 def initial_state(scene: Scene, threads: int | None = None, log=None, stop=None,
-                  checkpoint=None, resume: tuple | None = None) -> State:
+                  checkpoint=None, resume: tuple | None = None,
+                  record: dict | None = None) -> State:
+    """The state a run starts from: initial.file, initial.restart or a random start
+    (`prepare_random`, which fills `record`)."""
     init = scene.raw["initial"]
+    preparation_options(init)  # preparation keys fit the start
     for key in ("file", "restart"):
         if key in init and not scene.resolve_path(init[key]).is_file():
             raise ConfigError(f"key 'initial.{key}': no such file {init[key]!r} (looked for "
@@ -106,7 +239,7 @@ def initial_state(scene: Scene, threads: int | None = None, log=None, stop=None,
             state.virial = None
         return state
     return prepare_random(scene, threads=threads, log=log, stop=stop, checkpoint=checkpoint,
-                          resume=resume)
+                          resume=resume, record=record)
 
 
 # Seconds a stop request may take before the process ends without a new checkpoint (the last
@@ -261,18 +394,20 @@ def simulate(scene: Scene | str | Path, output: str | Path | None = None,
 
 
 def _simulate_in_memory(scene: Scene, threads, log) -> MemorySink:
-    state = initial_state(scene, threads=threads, log=log)
+    record = {}
+    state = initial_state(scene, threads=threads, log=log, record=record)
     sim = Simulation(scene, state, threads=threads)
     _print_start(sim, log)
     sink = MemorySink()
-    sink.start(_meta(scene, sim), state.d)
+    sink.start(_meta(scene, sim, record), state.d)
     summary = run_protocol(sim, scene.protocol, scene.output, sink, _progress(scene, log))
     _print_done(summary, log)
     return sink
 
 
-def _meta(scene: Scene, sim: Simulation) -> dict:
-    return {
+def _meta(scene: Scene, sim: Simulation, preparation: dict | None = None) -> dict:
+    """Run-file attributes; `preparation`: what `prepare_random` did (random starts only)."""
+    meta = {
         "scene": yaml.safe_dump(scene.raw, sort_keys=False),
         "effects": dict(sim.effects),
         "dt": sim.dt,
@@ -281,6 +416,9 @@ def _meta(scene: Scene, sim: Simulation) -> dict:
         "threads": sim.threads,
         "threading_layer": active_layer(),
     }
+    if preparation:
+        meta["preparation"] = dict(preparation)
+    return meta
 
 
 def _progress(scene: Scene, log) -> Progress:
@@ -366,6 +504,7 @@ def _simulate_to_file(scene: Scene, output: Path, threads, log, stop: StopSignal
     every = float(scene.output.get("checkpoint_every_s", 300.0))
     found = _read_resume(ckpt, part, digest, log, force)
     resume = None
+    record = {}
     if found is not None and not found[1].get("preparation"):
         state, position, counters = found
         resume = (position, counters)
@@ -373,7 +512,7 @@ def _simulate_to_file(scene: Scene, output: Path, threads, log, stop: StopSignal
         prep = Checkpointer(None, None, ckpt, every, digest, stop, log)
         stop.armed = True
         state = initial_state(scene, threads=threads, log=log, stop=stop, checkpoint=prep,
-                              resume=found[:2] if found is not None else None)
+                              resume=found[:2] if found is not None else None, record=record)
         # until the run's first checkpoint a stop only loses the set-up of the run (the
         # prepared packing, if any, is on disk)
         stop.armed = False
@@ -387,7 +526,7 @@ def _simulate_to_file(scene: Scene, output: Path, threads, log, stop: StopSignal
         if resume is not None:
             sink.resume(resume[1])
         else:
-            sink.start(_meta(scene, sim), state.d)
+            sink.start(_meta(scene, sim, record), state.d)
         saver = Checkpointer(sim, sink, ckpt, every, digest, stop, log)
         stop.armed = True
         if stop.requested:  # asked while setting up: the checkpoint on disk still holds

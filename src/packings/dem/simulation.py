@@ -11,7 +11,13 @@ import numpy as np
 from packings.dem import effects as fx
 from packings.dem import neighbors as nbr
 from packings.dem.kernels import RECORD, NeighbourRows, Particles, WorkPlan, compile_kernels
-from packings.dem.observables import MAX_RELATIVE_OVERLAP, contact_stats, contact_table, load_springs
+from packings.dem.observables import (
+    MAX_RELATIVE_OVERLAP,
+    contact_stats,
+    contact_table,
+    load_pair_forces,
+    load_springs,
+)
 from packings.dem.plan import balanced_blocks, particle_blocks, sweep_plan, use_split_rows, use_sweep
 from packings.dem.runtime import check_threading_layer, choose_threads
 from packings.dem.scene import Scene, sphere_mass
@@ -91,6 +97,10 @@ class Simulation:
             )
             if missing:
                 raise NumericalError(f"restart: {missing} stored contacts are not in the list")
+        if state.force is not None and state.pair_force is not None and len(state.pairs):
+            # the frame written before the first step reports the stored contact forces
+            load_pair_forces(self.nstart, self.nj, state.pairs.astype(np.int64),
+                             np.ascontiguousarray(state.pair_force, dtype=np.float64), self.fpair)
         self._check_values_finite()  # a bad input is named before it spreads to neighbours
         if state.force is None:
             self._forces(0.0, 0.0)  # initial forces without changing springs or velocities

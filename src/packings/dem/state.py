@@ -33,6 +33,9 @@ class State:
     pairs: np.ndarray | None = None  # (M, 2) contacts carrying a tangential spring
     springs: np.ndarray | None = None  # (M, 3)
     sliding: np.ndarray | None = None  # (M,)
+    # (M, 3) pair force of each contact in `pairs`: only what a frame written before the first
+    # step reports (the step recomputes it)
+    pair_force: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -99,4 +102,18 @@ def state_from_frame(fr: dict) -> State:
         pairs=con[["i", "j"]].to_numpy(dtype=np.int64),
         springs=con[["sx", "sy", "sz"]].to_numpy(dtype=np.float64),
         sliding=con["sliding"].to_numpy(dtype=bool),
+        pair_force=_pair_forces(con),
     )
+
+
+def _pair_forces(con) -> np.ndarray | None:
+    """f_n n + f_t of each stored contact, n the unit branch vector (the decomposition that
+    `observables.contact_table` undoes)."""
+    if not {"bx", "ftx"} <= set(con.columns):
+        return None
+    b = con[["bx", "by", "bz"]].to_numpy(dtype=np.float64)
+    r = np.linalg.norm(b, axis=1)
+    n = np.divide(b, r[:, None], out=np.tile([1.0, 0.0, 0.0], (len(b), 1)),
+                  where=r[:, None] > 0)
+    ft = con[["ftx", "fty", "ftz"]].to_numpy(dtype=np.float64)
+    return np.ascontiguousarray(con["fn"].to_numpy(dtype=np.float64)[:, None] * n + ft)

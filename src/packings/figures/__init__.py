@@ -40,17 +40,18 @@ name     needs                               optional      content
 table1   table1                                            Table 1, ours vs paper (md, csv)
 fig01    (none)                                            toy networks, beta0 PDs, W2
 fig02    load_series                                       p, log p, E_k/E_p, C vs phi
-fig03    load_measures                                     TP0_n, TP0_t vs phi
+fig03    load_measures                                     TP0_n, TP0_t of forces vs phi
 fig04    zoom_series                         zoom_events   E_k/E_p (E_a/E_p dashed) vs p
 fig05    zoom_frames, event_particles        zoom_series   GC/LC + E_k/E_p; 3D event view
-fig06    zoom_series                                       E_k/E_p vs p, mu = 0.1, all rates
-fig07    zoom_series                                       P_slide vs p, mu = 1e-4, 0.1, 1
+fig06    zoom_series                                       E_k/E_p vs p (mu = 0.1, all rates);
+                                                           base-line vs rate, fitted slope
+fig07    zoom_series                                       P_slide (log) vs p, mu = 1e-4, 0.1, 1
 fig08    zoom_distances                                    W2 beta0/1 x normal/tangential
 fig09    zoom_distances, zoom_series                       W2 beta0_t and E_k/E_p vs p
 fig10    window                                            F_n, F_t/mu vs mu
 fig11    window                                            W2b0_n, W2b1_n (+ sigma)
 fig12    window                                            W2b0_t, W2b1_t (+ sigma)
-fig13    load_measures                                     TP1_n, TP1_t vs phi
+fig13    load_measures                                     TP1_n, TP1_t of forces vs phi
 fig14    window                                            TP0_n, TP1_n vs mu
 fig15    window                                            TP0_t, TP1_t vs mu
 fig16    window                                            NG0_n, NG1_n, NG0_t, NG1_t

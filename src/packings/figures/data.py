@@ -212,3 +212,30 @@ def windowed(tables: Mapping, config: Mapping | None) -> tuple[dict, int]:
 
 def dropped_text(n: int) -> str:
     return f"{n} point{'s' if n != 1 else ''} outside the window not shown"
+
+
+def loglog_fit(x, y) -> tuple[float, float]:
+    """Least-squares line through (log10 x, log10 y) over the pairs with both positive and
+    finite: (slope, prefactor), y ~ prefactor * x ** slope; (NaN, NaN) with fewer than two
+    distinct x."""
+    x = np.asarray(x, dtype=float).ravel()
+    y = np.asarray(y, dtype=float).ravel()
+    ok = np.isfinite(x) & np.isfinite(y) & (x > 0) & (y > 0)
+    lx, ly = np.log10(x[ok]), np.log10(y[ok])
+    if np.unique(lx).size < 2:
+        return math.nan, math.nan
+    slope, icpt = np.polyfit(lx, ly, 1)
+    return float(slope), float(10.0 ** icpt)
+
+
+def split_events(df: pd.DataFrame | None) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """(events, start transients) of an events table: rows whose `kind` is 'event' and rows
+    whose `kind` is 'transient'; without a `kind` column every row is an event."""
+    if df is None or len(df) == 0:
+        empty = pd.DataFrame() if df is None else df.iloc[0:0]
+        return empty, empty
+    if "kind" not in df:
+        return df.reset_index(drop=True), df.iloc[0:0]
+    kind = df["kind"].astype(str).str.strip().str.lower()
+    return (df[kind == "event"].reset_index(drop=True),
+            df[kind == "transient"].reset_index(drop=True))

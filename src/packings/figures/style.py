@@ -28,11 +28,16 @@ GAINED_COLOUR = "#d62728"
 LOST_COLOUR = "#1f77b4"
 RATIO_COLOUR = "#7b2d8e"  # E_k/E_p on twin axes (purple, Fig. 5)
 
-# colour positions are fixed on log10(mu) over the paper's range, so that a given mu has the
-# same colour in every preset however many mu it has
-_LOG_MU_MIN, _LOG_MU_MAX = -4.0, 0.0
-_CMAP = "viridis"
-_CMAP_RANGE = (0.0, 0.88)
+# one colour per rung of the paper's mu ladder (mu > 0), ordered dark purple -> blue -> teal ->
+# green -> gold -> orange -> brown so that neighbouring mu differ in hue and lightness; a mu
+# between two rungs takes the colour between theirs (linear in log10 mu), a mu beyond the ends
+# the end colour, so a given mu has the same colour in every preset however many mu it has
+MU_LADDER = (1e-4, 1e-3, 1e-2, 0.1, 0.3, 0.5, 1.0)
+MU_COLOURS = ("#440154", "#3b528b", "#21918c", "#5ec962", "#c8a600", "#ff7f0e", "#7f3b08")
+_MU_CMAP = mcolors.LinearSegmentedColormap.from_list(
+    "packings_mu", list(zip(np.linspace(0.0, 1.0, len(MU_COLOURS)), MU_COLOURS, strict=True)))
+_RATE_CMAP = "rocket"
+_RATE_RANGE = (0.12, 0.78)  # dark to light, clear of the near-black and near-white ends
 
 # the paper's symbols (mathtext)
 SYM = {
@@ -106,22 +111,24 @@ def rate_label(rate: float) -> str:
 
 
 def mu_colour(mu: float):
-    """Fixed colour of a friction coefficient: red for mu = 0, else a viridis position set by
-    log10(mu) over [1e-4, 1] (clipped)."""
+    """Fixed colour of a friction coefficient: red for mu = 0, else the colour of its place on
+    :data:`MU_LADDER` (see :data:`MU_COLOURS`)."""
     mu = float(mu)
     if mu <= 0:
         return mcolors.to_rgba(MU0_COLOUR)
-    t = (math.log10(mu) - _LOG_MU_MIN) / (_LOG_MU_MAX - _LOG_MU_MIN)
-    t = min(max(t, 0.0), 1.0)
-    lo, hi = _CMAP_RANGE
-    return matplotlib.colormaps[_CMAP](lo + (hi - lo) * t)
+    rungs = np.log10(MU_LADDER)
+    t = float(np.interp(math.log10(mu), rungs, np.linspace(0.0, 1.0, rungs.size)))
+    return tuple(float(v) for v in _MU_CMAP(t))
 
 
 def rate_colours(rates: Iterable[float]) -> dict[float, tuple]:
-    """Distinct colours for strain rates (Fig. 6), slowest darkest."""
+    """Colours for strain rates (Fig. 6), ordered by rate: slowest darkest, evenly spaced over
+    the 'rocket' map whatever the number of rates."""
     rates = sorted(set(float(r) for r in rates))
-    pal = sns.color_palette("rocket", n_colors=max(len(rates), 1) + 1)
-    return {r: pal[k] for k, r in enumerate(rates)}
+    cmap = sns.color_palette(_RATE_CMAP, as_cmap=True)
+    lo, hi = _RATE_RANGE
+    pos = np.linspace(lo, hi, len(rates)) if len(rates) != 1 else [0.5 * (lo + hi)]
+    return {r: tuple(float(v) for v in cmap(t)) for r, t in zip(rates, pos, strict=True)}
 
 
 def subplots(nrows: int = 1, ncols: int = 1, *, size=None, **kw):
@@ -181,10 +188,13 @@ def safe_log(ax, axis: str = "y") -> None:
     if any(v.size for v in vals):
         (ax.set_yscale if axis == "y" else ax.set_xscale)("log")
         allv = np.concatenate([v for v in vals if v.size])
-        if allv.max() / allv.min() < 20:  # under ~1 decade: plain tick labels
-            from matplotlib.ticker import NullFormatter, ScalarFormatter
+        span = allv.max() / allv.min()
+        if span < 20:  # under ~1 decade: ticks inside the decade, plain tick labels
+            from matplotlib.ticker import LogLocator, MaxNLocator, NullFormatter, ScalarFormatter
 
             target = ax.yaxis if axis == "y" else ax.xaxis
+            target.set_major_locator(MaxNLocator(5) if span < 4 else
+                                     LogLocator(subs=(1.0, 2.0, 5.0)))
             fmt = ScalarFormatter()
             fmt.set_scientific(True)
             fmt.set_powerlimits((-3, 4))
@@ -192,15 +202,28 @@ def safe_log(ax, axis: str = "y") -> None:
             target.set_minor_formatter(NullFormatter())
 
 
-def legend(ax, **kw) -> None:
-    """Legend of the labelled artists plus any soft notes (see :func:`soft_note`)."""
+OUTSIDE = {
+    # beside the axes, top aligned
+    "right": {"loc": "upper left", "bbox_to_anchor": (1.02, 1.0), "borderaxespad": 0.0},
+    # above the axes, clear of the panel letter
+    "top": {"loc": "lower left", "bbox_to_anchor": (0.07, 1.01), "borderaxespad": 0.0},
+}
+
+
+def legend(ax, *, outside: str | None = None, extra: Sequence = (), **kw) -> None:
+    """Legend of the labelled artists, then `extra` (handle, label) pairs and any soft notes (see
+    :func:`soft_note`).  `outside` = "right" or "top" puts it outside the axes (no data
+    hidden; :func:`save` makes room for it); else `loc` (default "best") inside."""
+    if outside is not None:
+        kw = {**OUTSIDE[outside], **kw}
     ax._pk_legend_kw = {**getattr(ax, "_pk_legend_kw", {}), **kw}
+    ax._pk_extra = [*getattr(ax, "_pk_extra", []), *extra]
     ax._pk_legend = True
     _refresh_legend(ax)
 
 
 def soft_note(ax, text: str) -> None:
-    """A note shown as a text-only legend entry (placed where it hides the least data)."""
+    """A note shown as a text-only legend entry (in the legend, wherever that is placed)."""
     ax._pk_notes = [*getattr(ax, "_pk_notes", []), text]
     _refresh_legend(ax)
 
@@ -208,7 +231,12 @@ def soft_note(ax, text: str) -> None:
 def _refresh_legend(ax) -> None:
     from matplotlib.lines import Line2D
 
-    h, lab = ax.get_legend_handles_labels() if getattr(ax, "_pk_legend", False) else ([], [])
+    h, lab = [], []
+    if getattr(ax, "_pk_legend", False):
+        h, lab = (list(v) for v in ax.get_legend_handles_labels())
+        for hd, lb in getattr(ax, "_pk_extra", []):
+            h.append(hd)
+            lab.append(lb)
     notes = getattr(ax, "_pk_notes", [])
     h = list(h) + [Line2D([], [], ls="none")] * len(notes)
     lab = list(lab) + [rf"{t}" for t in notes]

@@ -124,47 +124,93 @@ def fig01(outputs: Sequence[str], config: Mapping | None = None):
 
 
 # ---------------------------------------------------------------- Figs 3, 13: TP on loading
-def _tp_per_particle(df: pd.DataFrame) -> np.ndarray | None:
-    for c in ("total_persistence_per_particle", "total_persistence"):
+TP_FORCE = "total_persistence_force"  # TP of the forces: total_persistence * force_scale
+FORCE_SCALE_MISSING = "force scale missing:\nTP of the normalised forces"
+LEGEND_W = 1.4  # inches added to the figure's width for the legend beside panel (b)
+
+
+def _particle_count(df: pd.DataFrame) -> np.ndarray | None:
+    """Particles per row: an `n_particles` (or `n`) column, else total_persistence /
+    total_persistence_per_particle."""
+    for c in ("n_particles", "n"):
         if c in df:
             return D.col(df, c)
-    return None
+    return D.ratio(df, "total_persistence", "total_persistence_per_particle")
+
+
+def tp_values(df: pd.DataFrame, forces: bool) -> tuple[np.ndarray | None, bool]:
+    """Total persistence of the rows of a measures table and whether it is per particle.
+    `forces`: TP of the forces themselves (`total_persistence_force`), else TP of the
+    normalised forces (`total_persistence(_per_particle)`).  Per particle wherever the particle
+    count is known."""
+    if forces:
+        tp, n = D.col(df, TP_FORCE), _particle_count(df)
+        if tp is None:
+            return None, False
+        if n is None:
+            return tp, False
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(n > 0, tp / np.where(n > 0, n, 1.0), np.nan), True
+    if "total_persistence_per_particle" in df:
+        return D.col(df, "total_persistence_per_particle"), True
+    return D.col(df, "total_persistence"), False
+
+
+def _tp_rows(df: pd.DataFrame, net: str, dim: int) -> pd.DataFrame:
+    if len(df) == 0 or not {"network", "dim", "phi"} <= set(df.columns):
+        return df.iloc[0:0]
+    g = df[(df["network"] == net) & (df["dim"].astype(int) == dim)]
+    return g.sort_values("frame") if "frame" in g else g
 
 
 def _tp_figure(load_measures, outputs, dim: int):
+    """(a) normal, (b) tangential TP{dim} against phi for all mu, log y; TP of the forces
+    when every table carries `total_persistence_force`, else of the normalised forces with a
+    note; one legend for both panels, beside (b)."""
     tables = D.by_mu(load_measures)
-    fig, axes = S.subplots(1, 2)
+    filled = [df for df in tables.values() if len(df)]
+    forces = all(TP_FORCE in df for df in filled)
+    fig, axes = S.subplots(1, 2, size=(2 * S.PANEL[0] + LEGEND_W, S.PANEL[1] + 0.3))
+    zero_present = any(mu == 0 for mu in tables)
+    labelled: set[float] = set()
     for ax, net, tag in zip(axes[0], ("normal", "tangential"), ("n", "t"), strict=True):
+        per_particle = True
         for mu, df in tables.items():
-            if len(df) == 0 or not {"network", "dim", "phi"} <= set(df.columns):
-                continue
-            g = df[(df["network"] == net) & (df["dim"].astype(int) == dim)]
-            if "frame" in g:
-                g = g.sort_values("frame")
-            y = _tp_per_particle(g)
+            g = _tp_rows(df, net, dim)
+            y, pp = tp_values(g, forces)
             if y is None or len(g) == 0:
                 continue
-            ax.plot(D.col(g, "phi"), y, color=S.mu_colour(mu), label=S.mu_label(mu), lw=1.0)
+            per_particle &= pp
+            ax.plot(D.col(g, "phi"), D.positive(y), color=S.mu_colour(mu), lw=1.0,
+                    label="_nolegend_" if mu in labelled else S.mu_label(mu))
+            labelled.add(mu)
+        S.safe_log(ax)
         ax.set_xlabel(S.SYM["phi"])
-        ax.set_ylabel(rf"$TP{dim}_{tag}$")
-        zero_present = any(mu == 0 for mu in tables)
+        per = "/N" if per_particle else ""
+        ax.set_ylabel(rf"$TP{dim}_{tag}{per}$ ({'forces' if forces else 'normalised forces'})")
         if not ax.lines:
             S.note(ax, (r"$\mu = 0$: no tangential network" if tag == "t" and zero_present
                         and len(tables) == 1 else f"no {net} measures"))
         elif tag == "t" and zero_present:
             S.soft_note(ax, r"$\mu = 0$: no tangential network")
-    S.legend(axes[0, 0], loc="best")
+    if filled and not forces:
+        S.soft_note(axes[0, 1], FORCE_SCALE_MISSING)
+    # the mu of (a) after any seen only in (b)
+    S.legend(axes[0, 1], outside="right",
+             extra=list(zip(*axes[0, 0].get_legend_handles_labels(), strict=True)))
     S.panel_letters(axes)
     S.save(fig, outputs)
 
 
 def fig03(load_measures: Sequence[str], outputs: Sequence[str], config: Mapping | None = None):
-    """(a) TP0_n and (b) TP0_t (per particle) against phi for all mu (loading branch)."""
+    """(a) TP0_n and (b) TP0_t of the forces (per particle) against phi for all mu (loading
+    branch), log y."""
     _tp_figure(load_measures, outputs, dim=0)
 
 
 def fig13(load_measures: Sequence[str], outputs: Sequence[str], config: Mapping | None = None):
-    """(a) TP1_n and (b) TP1_t (per particle) against phi for all mu (loading branch)."""
+    """(a) TP1_n and (b) TP1_t of the forces (per particle) against phi for all mu (loading
+    branch), log y."""
     _tp_figure(load_measures, outputs, dim=1)
 
 

@@ -73,11 +73,55 @@ properties:
     type: object
     additionalProperties: false
     default: {}
-    description: frictionless compression from random placement to phi0 (the common start)
+    description: >-
+      The common start of every loading branch: one random frictionless packing at phi0 (paper
+      Sec. 3.1: all mu start "from the same initial configuration at phi0, obtained using
+      mu = 0"). The accuracy study's `preparation` knob measures what each choice gives.
     properties:
-      phi_start: {type: number, exclusiveMinimum: 0, maximum: 0.5, default: 0.3}
-      phi0: {type: number, exclusiveMinimum: 0, maximum: 0.64, default: 0.5}
-      strain_rate: {type: number, exclusiveMinimum: 0, maximum: 0.01, default: 1.0e-3}
+      phi_start: {type: number, exclusiveMinimum: 0, maximum: 0.5, default: 0.3, description: "placement compress: volume fraction of the random sequential addition"}
+      phi0: {type: number, exclusiveMinimum: 0, maximum: 0.64, default: 0.5, description: "the paper's phi0 = 0.50 (Sec. 3.1)"}
+      strain_rate: {type: number, exclusiveMinimum: 0, maximum: 0.01, default: 1.0e-3, description: "placement compress: frictionless compression rate from phi_start to phi0"}
+      placement:
+        type: string
+        enum: [compress, random]
+        default: random
+        description: >-
+          random: uniform random positions directly at phi0, overlaps removed by frictionless
+          energy minimisation (none above overlap_tolerance); compress: random sequential
+          addition at phi_start, frictionless compression at strain_rate to phi0. Default random,
+          the literal reading of the paper: particles "randomly placed ... at a low volume
+          fraction (phi ~ 0.5)" (Sec. 2.1.3), a start "obtained using mu = 0" (Sec. 3.1). The
+          accuracy study's preparation knob (N = 250, loading 1e-5, two seeds) puts
+          random+quenched within 0.006 of Table 1 in phi(p_z) and 0.008 in phi_j for
+          mu = 0/0.1/0.3/1, where compress+as_compressed is 0.012 off at mu = 1.
+      kinetic:
+        type: string
+        enum: [as_compressed, quenched, relaxed]
+        default: quenched
+        description: >-
+          Velocities when the frictional loading starts: quenched (exactly zero), as_compressed
+          (those the preparation ends with), relaxed (frictionless at fixed volume until
+          relax_until). The paper says nothing of them; default quenched: a configuration at
+          rest is what "the same initial configuration" (Sec. 3.1) names, and the knob finds a
+          moving start (as_compressed, relaxed) raises phi(p_z) at mu >= 0.3 by 0.01-0.02.
+      relax_until:
+        type: object
+        additionalProperties: false
+        minProperties: 1
+        maxProperties: 1
+        default: {ek: 1.0e-10}
+        description: >-
+          kinetic relaxed: stop at E_k/E_p <= ek_ep, at kinetic energy per particle <= ek (units
+          k_n <d>^2), or after a duration. At phi0 = 0.5, below jamming, the cooling gas loses
+          E_p faster than E_k, so ek_ep is not reached there; the default ek = 1e-10 is 2e-5 of
+          the gas's energy per particle after the default compression (~5e-6), reached in
+          t ~ 1800.
+        properties:
+          ek_ep: {type: number, exclusiveMinimum: 0}
+          ek: {type: number, exclusiveMinimum: 0}
+          duration: {type: number, exclusiveMinimum: 0}
+      relax_max_duration: {type: number, exclusiveMinimum: 0, default: 1.0e+4, description: "kinetic relaxed: longest relaxation of an ek_ep or ek stop (recorded as not reached there)"}
+      overlap_tolerance: {type: number, exclusiveMinimum: 0, maximum: 0.01, default: 1.0e-6, description: "placement random: largest overlap left, as a fraction of the contact distance"}
   loading:
     type: object
     additionalProperties: false
@@ -100,8 +144,23 @@ properties:
         items: {type: number, exclusiveMinimum: 0, maximum: 0.01}
         default: [1.0e-4, 1.0e-5]
         description: further zoom rates for mu = 0.1 (Fig. 6)
-      frames: {type: integer, minimum: 2, maximum: 100000, default: 200}
+      frames_every_strain: {type: number, exclusiveMinimum: 0, maximum: 0.01, default: 2.0e-5, description: "strain between zoom frames, the same for every mu and rate so that distances between consecutive frames compare at equal strain steps (2e-5: 155-220 frames over the default window)"}
       series_per_frame: {type: integer, minimum: 1, maximum: 10000, default: 10}
+  events:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: "event detector of the zoom windows (packings.analysis.events.EventParams): a jump of E_k/E_p above its base-line starts an event and its decay belongs to it (paper Sec. 4.2)"
+    properties:
+      threshold: {type: number, exclusiveMinimum: 1, default: 10.0, description: "an event starts where E_k/E_p exceeds this multiple of the base-line (and the noise band)"}
+      end_factor: {type: number, exclusiveMinimum: 1, default: 2.0, description: "the event ends once E_k/E_p stays below this multiple of the base-line"}
+      quiet_rows: {type: integer, minimum: 1, default: 15, description: "series rows the ratio must stay below the end level for the event to end"}
+      noise_sigmas: {type: number, minimum: 0, default: 5.0, description: "the start level is at least this many robust standard deviations of the quiet rows above the base-line"}
+      baseline_strain: {type: number, exclusiveMinimum: 0, default: 5.0e-4, description: "width (strain) of the running median over quiet rows that is the base-line"}
+      smooth_rows: {type: integer, minimum: 1, default: 11, description: "running median (rows) for the post-event minimum"}
+      undershoot_depth: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.5, description: "a post-event minimum below this fraction of the pre-event base-line that climbs back is an undershoot"}
+      pre_event_strain: {type: number, exclusiveMinimum: 0, default: 2.0e-4, description: "strain before an event over which its base-line is averaged (quiet rows)"}
+      recovery_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.8, description: "an undershoot has recovered where the smoothed ratio is back to this fraction of the pre-event base-line"}
   topology:
     type: object
     additionalProperties: false
@@ -148,3 +207,31 @@ properties:
         items: {type: number, minimum: 0}
         default: [0.0, 1.0e-4, 1.0e-3, 1.0e-2]
       tolerance_pairs: {type: integer, minimum: 1, default: 10}
+      preparation_n: {type: integer, minimum: 20, default: 250, description: "particles of the preparation knob"}
+      preparation_rate:
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        maximum: 0.01
+        default: null
+        description: loading rate of the preparation knob (null, the default - the preset's loading.strain_rate)
+      preparation_mu:
+        type: array
+        minItems: 1
+        items: {type: number, minimum: 0, maximum: 10}
+        default: [0.0, 0.1, 0.3, 1.0]
+        description: friction coefficients of the preparation knob (Table 1 rows; the issue is at mu >= 0.3)
+      preparation_seeds:
+        type: array
+        minItems: 1
+        items: {type: integer, minimum: 0}
+        default: [1, 2]
+      preparations:
+        type: array
+        minItems: 1
+        items:
+          type: string
+          enum: [compress+as_compressed, compress+quenched, compress+relaxed, random+as_compressed, random+quenched, random+relaxed]
+        default: [compress+as_compressed, compress+quenched, compress+relaxed, random+quenched]
+        description: >-
+          placement+kinetic choices the preparation knob compares (preparation.placement and
+          preparation.kinetic; compress+relaxed uses preparation.relax_until)

@@ -19,6 +19,8 @@ class Network:
     j: np.ndarray
     w: np.ndarray
     skipped: str | None = None
+    # the force a weight of 1 stands for (<f_n>, or mu <f_n>): weight x scale is the force
+    scale: float = float("nan")
 
     @property
     def exists(self) -> bool:
@@ -58,11 +60,11 @@ def force_networks(contacts, mu: float) -> dict[str, Network]:
     if not np.isfinite(mean_fn) or mean_fn <= 0.0:
         r = f"mean normal force is {mean_fn!r} (cannot normalise)"
         return {"normal": _empty("normal", r), "tangential": _empty("tangential", r)}
-    normal = Network("normal", i, j, fn / mean_fn)
+    normal = Network("normal", i, j, fn / mean_fn, scale=mean_fn)
     if mu == 0:
         tang = _empty("tangential", "mu == 0: frictionless, no tangential force network")
     elif not (np.isfinite(mu) and mu > 0):
         raise ValueError(f"mu must be >= 0, got {mu!r}")
     else:
-        tang = Network("tangential", i, j, ft / (mu * mean_fn))
+        tang = Network("tangential", i, j, ft / (mu * mean_fn), scale=mu * mean_fn)
     return {"normal": normal, "tangential": tang}

@@ -52,16 +52,24 @@ def read_diagrams(group) -> tuple[dict[str, dict[int, np.ndarray]], dict[str, st
 
 def measures_table(frames, **metadata) -> pd.DataFrame:
     """Tidy table of measures.  ``frames``: mapping or iterable of (frame, FrameTopology).
-    One row per frame x existing network x dim; ``metadata`` (e.g. mu, rate, p, phi)
-    become constant columns, or per-frame columns when given as a mapping frame->value."""
+    One row per frame x existing network x dim, TP also of the forces themselves
+    (``total_persistence_force`` = TP x ``force_scale``, the force a normalised weight of 1
+    stands for: <f_n> for the normal network, mu <f_n> for the tangential one).
+    ``metadata`` (e.g. mu, rate, p, phi) become constant columns, or per-frame columns when
+    given as a mapping frame->value."""
     items = frames.items() if hasattr(frames, "items") else frames
     rows = []
     for frame, topo in items:
+        nets = topo.networks
         for name, per_dim in topo.measures.items():
+            scale = nets[name].scale
             for d, m in per_dim.items():
-                rows.append({"frame": frame, "network": name, "dim": d, **m.as_dict()})
+                rows.append({"frame": frame, "network": name, "dim": d, **m.as_dict(),
+                             "force_scale": scale,
+                             "total_persistence_force": m.total_persistence * scale})
     cols = ["frame", "network", "dim", "n_generators", "total_persistence", "mean_lifespan",
-            "n_generators_per_particle", "total_persistence_per_particle"]
+            "n_generators_per_particle", "total_persistence_per_particle", "force_scale",
+            "total_persistence_force"]
     df = pd.DataFrame(rows, columns=cols)
     return _add_meta(df, metadata, "frame")
 

@@ -29,14 +29,25 @@ def _physics(config: dict, mu: float) -> dict:
 
 
 def initial_scene(config: dict) -> dict:
-    """One random frictionless packing at phi0: every mu starts from it (paper Sec. 3.1)."""
+    """One random frictionless packing at phi0: every mu starts from it (paper Sec. 3.1),
+    prepared as the preset's `preparation` block says (placement, kinetic state)."""
     part = config["particles"]
     prep = config["preparation"]
+    initial = {"phi": float(prep["phi0"]), "phi_start": float(prep["phi_start"]),
+               "strain_rate": float(prep["strain_rate"]),
+               "placement": str(prep.get("placement", "compress")),
+               "kinetic": str(prep.get("kinetic", "as_compressed"))}
+    if initial["placement"] == "random":
+        initial["overlap_tolerance"] = float(prep.get("overlap_tolerance", 1e-6))
+    if initial["kinetic"] == "relaxed":
+        (kind, value), = dict(prep.get("relax_until", {"ek": 1e-10})).items()
+        initial["relax_until"] = {str(kind): float(value)}
+        if kind != "duration":
+            initial["relax_max_duration"] = float(prep.get("relax_max_duration", 1e4))
     return {
         "particles": {"count": int(part["count"]), "diameter_min": float(part["diameter_min"]),
                       "diameter_max": float(part["diameter_max"]), "seed": int(config["seed"])},
-        "initial": {"phi": float(prep["phi0"]), "phi_start": float(prep["phi_start"]),
-                    "strain_rate": float(prep["strain_rate"])},
+        "initial": initial,
         **_physics(config, 0.0),
         "protocol": [{"strain_rate": 0.0, "until": {"steps": 1}}],
         "output": {"series_every": {"steps": 1}, "frames_every": {"steps": 1},
@@ -45,10 +56,12 @@ def initial_scene(config: dict) -> dict:
 
 
 def loading_scene(config: dict, mu: float, initial_run: str | Path) -> dict:
-    """Compression from phi0 through p_z (an exact frame there) up to phi_max."""
+    """Compression from phi0 through p_z (an exact frame there) up to phi_max, from the
+    prepared packing exactly as prepared (frame 0 of the initial run: a quenched start is at
+    rest to the last bit)."""
     load = config["loading"]
     return {
-        "initial": {"restart": str(initial_run), "frame": -1},
+        "initial": {"restart": str(initial_run), "frame": 0},
         **_physics(config, mu),
         "protocol": [
             {"strain_rate": float(load["strain_rate"]), "until": {"pressure": float(load["p_z"])}},
@@ -72,37 +85,22 @@ def pz_frame(load_run: str | Path) -> int:
     return int(hits[0])
 
 
-def zoom_strain_estimate(load_run: str | Path, p_z: float, dp: float) -> float:
-    """Strain needed to raise p from p_z to p_z + dp, from the loading branch (with margin)."""
-    from packings.io import read_series
-
-    s = read_series(load_run)
-    s = s[s["stage"] == 1]
-    above = s[s["p"] >= p_z + dp]
-    if len(s) and len(above):
-        start = float(s["strain"].iloc[0])
-        return max(float(above["strain"].iloc[0]) - start, 1e-6)
-    # the loading stopped before p_z + dp: extrapolate from its mean slope
-    slope = (s["p"].iloc[-1] - s["p"].iloc[0]) / max(s["strain"].iloc[-1] - s["strain"].iloc[0],
-                                                     1e-12) if len(s) > 1 else 1.0
-    return dp / max(slope, 1e-9)
-
-
 def zoom_scene(config: dict, mu: float, rate: float, load_run: str | Path,
                restart_as: str | Path | None = None) -> dict:
-    """Slow compression from the exact p_z state to p_z + dp with dense frames.
+    """Slow compression from the exact p_z state to p_z + dp with frames on one strain grid for
+    every mu and rate; the run ends on the first frame of the grid past p_z + dp, so its last
+    interval is a full one.
 
     `restart_as`: how the scene names `load_run` (e.g. relative to the scene file)."""
     restart_as = load_run if restart_as is None else restart_as
     zoom = config["zoom"]
     p_z = float(config["loading"]["p_z"])
-    dp = float(zoom["dp"])
-    strain = zoom_strain_estimate(load_run, p_z, dp)
-    frame_strain = strain / int(zoom["frames"])
+    frame_strain = float(zoom["frames_every_strain"])
     return {
         "initial": {"restart": str(restart_as), "frame": pz_frame(load_run)},
         **_physics(config, mu),
-        "protocol": [{"strain_rate": float(rate), "until": {"pressure": p_z + dp}}],
+        "protocol": [{"strain_rate": float(rate), "until": {"pressure": p_z + float(zoom["dp"])},
+                      "end_on_frame": True}],
         "output": {"series_every": {"strain": frame_strain / int(zoom["series_per_frame"])},
                    "frames_every": {"strain": frame_strain},
                    "checkpoint_every_s": float(config["checkpoint_every_s"])},

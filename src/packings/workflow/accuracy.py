@@ -1,9 +1,9 @@
 """What accuracy costs in time: convergence and cost of every fidelity knob.
 
 Each knob function runs small simulations (or reuses a zoom run) at several settings and returns
-tidy rows: knob, setting, observable, value, reference (the finest setting of the study), error
-(relative, or absolute where noted), wall_s, cpu_s, particle_steps. Costs are measured in the
-same run as the errors.
+tidy rows: knob, setting, observable, value, reference (the finest setting of the study; for the
+preparation knob the paper's Table 1), error (relative, or absolute where noted), wall_s, cpu_s,
+particle_steps. Costs are measured in the same run as the errors.
 """
 
 from __future__ import annotations
@@ -16,8 +16,10 @@ import numpy as np
 import pandas as pd
 
 from packings.analysis.jamming import jamming_fraction
+from packings.analysis.tables import PAPER_LOADING_RATE, reference_table1
 from packings.dem.engine import MemorySink, Simulation, State, run_protocol
 from packings.dem.prepare import random_placement
+from packings.dem.run import prepare_random
 from packings.dem.scene import load_scene
 
 COLUMNS = ["knob", "setting", "observable", "value", "reference", "error", "error_kind",
@@ -227,3 +229,114 @@ def distance_tolerance_knob(pairs: list[tuple[np.ndarray, np.ndarray]],
                      "observable": "w2_max_rel_error", "value": worst, "reference": 0.0,
                      "error": worst, "error_kind": "relative", **c, "particle_steps": 0})
     return pd.DataFrame(rows, columns=COLUMNS), {}
+
+
+# the preparations the `preparation` knob compares: placement+kinetic (scene keys initial.placement
+# and initial.kinetic)
+PREPARATIONS = ("compress+as_compressed", "compress+quenched", "compress+relaxed",
+                "random+quenched")
+PREPARATION_DEFAULTS = {"phi0": 0.5, "phi_start": 0.3, "strain_rate": 1e-3,
+                        "relax_until": {"ek": 1e-10}, "relax_max_duration": 1e4,
+                        "overlap_tolerance": 1e-6}
+
+
+def preparation_scene(n: int, seed: int, preparation: str, prep: dict | None = None):
+    """The scene of a frictionless start of n particles prepared as `preparation`
+    ("placement+kinetic"), with the physics of `_scene` and the settings of `prep` (a preset's
+    `preparation` block; PREPARATION_DEFAULTS for what it leaves out)."""
+    placement, _, kinetic = preparation.partition("+")
+    p = {**PREPARATION_DEFAULTS, **(prep or {})}
+    init = {"phi": float(p["phi0"]), "phi_start": float(p["phi_start"]),
+            "strain_rate": float(p["strain_rate"]), "placement": placement, "kinetic": kinetic}
+    if placement == "random":
+        init["overlap_tolerance"] = float(p["overlap_tolerance"])
+    if kinetic == "relaxed":
+        init["relax_until"] = dict(p["relax_until"])
+        if "duration" not in init["relax_until"]:
+            init["relax_max_duration"] = float(p["relax_max_duration"])
+    base = _scene(mu=0.0).raw
+    return load_scene({
+        "particles": {"count": int(n), "diameter_min": 0.5, "diameter_max": 1.5,
+                      "seed": int(seed)},
+        "initial": init, "contact": base["contact"], "background": base["background"],
+        "time_step": base["time_step"], "protocol": [{"strain_rate": 0.0, "until": {"steps": 1}}],
+    })
+
+
+def _add_cost(total: dict, cost: dict, particle_steps: int) -> None:
+    total["wall_s"] += cost["wall_s"]
+    total["cpu_s"] += cost["cpu_s"]
+    total["particle_steps"] += particle_steps
+
+
+def _zero_cost() -> dict:
+    return {"wall_s": 0.0, "cpu_s": 0.0, "particle_steps": 0}
+
+
+def _table1_refs(mu: float, rate: float) -> dict:
+    """Table 1 at friction mu (NaN where the paper has no row); E_k/E_p scaled from the paper's
+    rate to `rate` as the base-line's rate^2."""
+    ref = reference_table1()
+    match = ref[np.isclose(ref["mu"].astype(float), mu)]
+    if not len(match):
+        return {}
+    r = match.iloc[0]
+    return {"phi_j": float(r["phi_j"]), "phi_pz": float(r["phi_pz"]), "c_pz": float(r["c_pz"]),
+            "ek_ep_pz": float(r["ek_ep_pz"]) * (rate / PAPER_LOADING_RATE) ** 2}
+
+
+def _preparation_runs(n, seeds, mus, preparations, rate, p_z, prep):
+    """{preparation: (starts, prep cost, {mu: ([observables per seed], cost)})}: each
+    preparation made once per seed (frictionless), every mu loaded from it to p_z."""
+    out = {}
+    for name in preparations:
+        starts, prep_cost, loads = [], _zero_cost(), {mu: ([], _zero_cost()) for mu in mus}
+        for seed in seeds:
+            record = {}
+            with _timer() as c:
+                start = prepare_random(preparation_scene(n, seed, name, prep), record=record)
+            _add_cost(prep_cost, c, int(record["steps"]) * n)
+            starts.append(record)
+            for mu in mus:
+                with _timer() as c:
+                    obs, steps = _load_observables(_copy(start), float(mu), rate, p_z)
+                obs["ek_ep_pz"] = obs.pop("ek_ep_pz_over_rate2") * rate**2
+                loads[mu][0].append(obs)
+                _add_cost(loads[mu][1], c, steps * n)
+        out[name] = (starts, prep_cost, loads)
+    return out
+
+
+def preparation_knob(n=250, seeds=(1, 2), mus=(0.0, 0.1, 0.3, 1.0), preparations=PREPARATIONS,
+                     rate=1e-5, p_z=0.022, prep: dict | None = None) -> tuple[pd.DataFrame, dict]:
+    """Preparation of the common start (placement+kinetic, see `preparation_scene`): for each
+    preparation and mu, mean over seeds of phi_j, phi(p_z), C(p_z), E_k/E_p(p_z) after a
+    frictional loading at `rate` to p_z, against Table 1 (error: the distance to the paper;
+    E_k/E_p against its value scaled to `rate`), their spread over seeds, and the cost
+    (preparation and loading, all seeds). Per preparation also the start of the loading: E_k
+    and E_p per particle, the preparation's MD time. info["table"]: the summary per
+    preparation and mu (mean, seed spread, Table 1)."""
+    runs = _preparation_runs(n, seeds, mus, preparations, rate, p_z, prep)
+    names = ("phi_j", "phi_pz", "c_pz", "ek_ep_pz")
+    kinds = {"phi_j": "absolute", "phi_pz": "absolute", "c_pz": "absolute",
+             "ek_ep_pz": "relative"}
+    rows, table = [], []
+    for name, (starts, prep_cost, loads) in runs.items():
+        start = {"start_ek": float(np.mean([r["ek"] for r in starts])) / n,
+                 "start_ep": float(np.mean([r["ep"] for r in starts])) / n,
+                 "preparation_time": float(np.mean([r["relax"]["time"] if "relax" in r else 0.0
+                                                    for r in starts]))}
+        rows += _rows("preparation", name, start, {k: 0.0 for k in start}, prep_cost,
+                      {k: "absolute" for k in start})
+        for mu, (vals, cost) in loads.items():
+            mean = {k: float(np.mean([v[k] for v in vals])) for k in names}
+            spread = {f"{k}_seed_std": float(np.std([v[k] for v in vals])) for k in names}
+            total = {k: prep_cost[k] + cost[k] for k in cost}
+            refs = _table1_refs(float(mu), rate)
+            setting = f"{name} mu={float(mu):g}"
+            rows += _rows("preparation", setting, mean, refs, total, kinds)
+            rows += _rows("preparation", setting, spread, {k: 0.0 for k in spread}, total,
+                          {k: "absolute" for k in spread})
+            table.append({"preparation": name, "mu": float(mu), **mean, **spread,
+                          **{f"ref_{k}": v for k, v in refs.items()}, "wall_s": total["wall_s"]})
+    return pd.DataFrame(rows, columns=COLUMNS), {"table": pd.DataFrame(table)}

@@ -41,6 +41,9 @@ DP_DSTRAIN = ((0.0, 1.11), (1e-4, 1.33), (1e-3, 1.26), (0.01, 1.33), (0.1, 1.08)
               (0.5, 0.95), (1.0, 0.93))
 
 
+PLACEMENT_SECONDS_PER_PARTICLE = 2.0e-4
+
+
 def dp_dstrain(mu: float) -> float:
     mus = [m for m, _ in DP_DSTRAIN]
     return float(np.interp(mu, mus, [v for _, v in DP_DSTRAIN]))
@@ -91,10 +94,16 @@ def rule_costs(config: dict) -> list[RuleCost]:
     threads = int(config["threads"])
     prep, load, zoom = config["preparation"], config["loading"], config["zoom"]
     out = []
-    strain = math.log(prep["phi0"] / prep["phi_start"]) / 3.0
-    steps = int(strain / (prep["strain_rate"] * dt))
+    if prep.get("placement", "random") == "random":
+        # energy minimisation: ~200 iterations of ~1 us per particle at phi0 = 0.5
+        steps, extra = 0, n * PLACEMENT_SECONDS_PER_PARTICLE
+    else:
+        strain = math.log(prep["phi0"] / prep["phi_start"]) / 3.0
+        steps, extra = int(strain / (prep["strain_rate"] * dt)), 0.0
+    if prep.get("kinetic") == "relaxed":
+        steps += int(float(prep.get("relax_max_duration", 1e4)) / dt)
     out.append(RuleCost("initial", "", steps, n * steps, 1,
-                        _sim_seconds(n, steps, False, threads, 1, 1, "initial")))
+                        _sim_seconds(n, steps, False, threads, 1, 1, "initial") + extra))
     strain = math.log(load["phi_max"] / prep["phi0"]) / 3.0
     steps = int(strain / (load["strain_rate"] * dt))
     frames = int(strain / load["frames_every_strain"]) + 2
@@ -104,10 +113,10 @@ def rule_costs(config: dict) -> list[RuleCost]:
                             _sim_seconds(n, steps, mu > 0, threads, frames, rows)))
         out.append(RuleCost("topology_load", f"mu={wf.label(mu)}", 0, 0, frames,
                             _topology_seconds("load", float(mu), frames, n)))
-    frames = int(zoom["frames"]) + 2
-    rows = frames * int(zoom["series_per_frame"])
     for mu, rate in wf.zoom_runs(config):
         zoom_strain = float(zoom["dp"]) / dp_dstrain(float(mu))
+        frames = int(zoom_strain / float(zoom["frames_every_strain"])) + 2
+        rows = frames * int(zoom["series_per_frame"])
         steps = int(zoom_strain / (float(rate) * dt))
         wc = f"mu={mu}, rate={rate}"
         out.append(RuleCost("zoom", wc, steps, n * steps, frames,

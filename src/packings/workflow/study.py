@@ -34,6 +34,17 @@ def run_knob(knob: str, config: dict, zoom_runs: list[str], out: str, log=None) 
     elif knob == "system_size":
         df, _ = acc.system_size_knob(sizes=tuple(a["sizes"]), seeds=tuple(a["seeds"]),
                                      rate=float(a["size_rate"]), p_z=p_z)
+    elif knob == "preparation":
+        rate = a.get("preparation_rate")
+        rate = float(config["loading"]["strain_rate"] if rate is None else rate)
+        df, info = acc.preparation_knob(
+            n=int(a["preparation_n"]), seeds=tuple(a["preparation_seeds"]),
+            mus=tuple(float(m) for m in a["preparation_mu"]),
+            preparations=tuple(a["preparations"]), rate=rate, p_z=p_z,
+            prep=config.get("preparation"))
+        if log is not None:
+            print(f"preparation knob at N = {a['preparation_n']}, loading rate {rate:g}:\n"
+                  f"{info['table'].to_string(float_format=lambda v: f'{v:.4g}')}", file=log)
     elif knob in ("output_interval", "distance_tolerance"):
         df = _zoom_knob(knob, config, zoom_runs[0])
     else:
@@ -99,7 +110,76 @@ def _preset_marks(config: dict) -> dict[str, dict[str, str]]:
         "output_interval": {"this preset": "x1"},
         "distance_tolerance": {"this preset": config["topology"]["distance"]
                                .replace("exact", "exact").replace("pot", "pot")},
+        "preparation": {"this preset": "{placement}+{kinetic}".format(
+            **{"placement": "compress", "kinetic": "as_compressed",
+               **config.get("preparation", {})})},
     }
+
+
+KNOB_PANELS = ("time_step", "loading_rate", "system_size", "output_interval",
+               "distance_tolerance", "preparation")
+
+
+def _knob_panel(ax, sub: pd.DataFrame, knob: str, marks: dict) -> None:
+    """Error against wall time, one line per observable, settings annotated."""
+    for obs, g in sub.groupby("observable"):
+        g = g[np.isfinite(g["error"]) & (g["error"] > 0)]
+        if g.empty:
+            continue
+        ax.plot(g["wall_s"], g["error"], "o-", label=obs, ms=4)
+        for _, r in g.iterrows():
+            tag = [name for name, s in marks.get(knob, {}).items() if s == str(r["setting"])]
+            ax.annotate(str(r["setting"]) + (f" ({', '.join(tag)})" if tag else ""),
+                        (r["wall_s"], r["error"]), fontsize=6, xytext=(3, 3),
+                        textcoords="offset points")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_title(knob.replace("_", " "), fontsize=10)
+    ax.set_xlabel("cost: wall time [s]")
+    ax.set_ylabel("error vs finest setting")
+    ax.legend(fontsize=6)
+
+
+def _preparation_panel(ax, sub: pd.DataFrame, marks: dict) -> None:
+    """phi(p_z) (solid) and phi_j (dashed) minus Table 1 against mu, one colour per
+    preparation (bars: spread over seeds; legend: wall time of its cases)."""
+    starts = sub[sub["observable"] == "start_ek"].set_index("setting")["wall_s"]
+    sub = sub[sub["setting"].str.contains(" mu=")]
+    parts = sub["setting"].str.rsplit(" mu=", n=1, expand=True)
+    sub = sub.assign(prep=parts[0], mu=parts[1].astype(float))
+    mus = sorted(sub["mu"].unique())
+    mine = marks.get("preparation", {}).get("this preset")
+    for k, (prep, g) in enumerate(sub.groupby("prep", sort=False)):
+        color = f"C{k}"
+        prep_s = float(starts.get(prep, 0.0))  # in every case's cost: counted once here
+        cost = prep_s + (g[g["observable"] == "phi_pz"]["wall_s"] - prep_s).sum()
+        for obs, style in (("phi_pz", "o-"), ("phi_j", "s--")):
+            m = g[g["observable"] == obs].set_index("mu").reindex(mus)
+            e = g[g["observable"] == f"{obs}_seed_std"].set_index("mu").reindex(mus)
+            label = f"{prep}{' (this preset)' if prep == mine else ''}, {cost:.0f} s" \
+                if obs == "phi_pz" else None
+            ax.errorbar(np.arange(len(mus)) + 0.04 * k, m["value"] - m["reference"],
+                        yerr=e["value"], fmt=style, color=color, ms=4, lw=1, capsize=2,
+                        label=label)
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_xticks(range(len(mus)), [f"{m:g}" for m in mus])
+    ax.set_xlabel("mu")
+    ax.set_ylabel("minus Table 1: phi(p_z) (o), phi_j (s, dashed)")
+    ax.set_title("preparation (vs the paper)", fontsize=10)
+    ax.legend(fontsize=6)
+
+
+def _cost_panel(ax, cm: pd.DataFrame) -> None:
+    if not len(cm):
+        ax.axis("off")
+        return
+    ax.bar(range(len(cm)), cm["predicted_over_cpu"], color="tab:blue")
+    ax.axhline(1.0, color="k", lw=0.8)
+    ax.axhspan(0.7, 1.3, color="tab:green", alpha=0.15, label="within 30 %")
+    ax.set_xticks(range(len(cm)), cm["rule"], rotation=90, fontsize=5)
+    ax.set_ylabel("predicted / measured CPU time")
+    ax.set_title("cost model", fontsize=10)
+    ax.legend(fontsize=6)
 
 
 def combine(knob_files: list[str], cost_file: str, table: str, pdf: str, png: str,
@@ -117,42 +197,19 @@ def combine(knob_files: list[str], cost_file: str, table: str, pdf: str, png: st
             "particle_steps": np.nan})
         df = pd.concat([df, extra], ignore_index=True)
     df.to_csv(table, index=False)
-    knobs = [k for k in ("time_step", "loading_rate", "system_size", "output_interval",
-                         "distance_tolerance") if k in set(df["knob"])]
+    knobs = [k for k in KNOB_PANELS if k in set(df["knob"])]
     marks = _preset_marks(config)
-    fig, axes = plt.subplots(2, 3, figsize=(13, 7.5))
-    for ax, knob in zip(axes.flat, knobs, strict=False):
+    fig, axes = plt.subplots(2, 4, figsize=(17, 7.5))
+    panels = list(axes.flat)
+    for ax, knob in zip(panels, knobs, strict=False):
         sub = df[df["knob"] == knob]
-        for obs, g in sub.groupby("observable"):
-            g = g[np.isfinite(g["error"]) & (g["error"] > 0)]
-            if g.empty:
-                continue
-            ax.plot(g["wall_s"], g["error"], "o-", label=obs, ms=4)
-            for _, r in g.iterrows():
-                tag = [name for name, s in marks.get(knob, {}).items() if s == str(r["setting"])]
-                ax.annotate(str(r["setting"]) + (f" ({', '.join(tag)})" if tag else ""),
-                            (r["wall_s"], r["error"]), fontsize=6, xytext=(3, 3),
-                            textcoords="offset points")
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_title(knob.replace("_", " "), fontsize=10)
-        ax.set_xlabel("cost: wall time [s]")
-        ax.set_ylabel("error vs finest setting")
-        ax.legend(fontsize=6)
-    last = axes.flat[len(knobs)] if len(knobs) < 6 else None
-    if last is not None:
-        if len(cm):
-            last.bar(range(len(cm)), cm["predicted_over_cpu"], color="tab:blue")
-            last.axhline(1.0, color="k", lw=0.8)
-            last.axhspan(0.7, 1.3, color="tab:green", alpha=0.15, label="within 30 %")
-            last.set_xticks(range(len(cm)), cm["rule"], rotation=90, fontsize=5)
-            last.set_ylabel("predicted / measured CPU time")
-            last.set_title("cost model", fontsize=10)
-            last.legend(fontsize=6)
+        if knob == "preparation":
+            _preparation_panel(ax, sub, marks)
         else:
-            last.axis("off")
-        for ax in list(axes.flat)[len(knobs) + 1:]:
-            ax.axis("off")
+            _knob_panel(ax, sub, knob, marks)
+    _cost_panel(panels[len(knobs)], cm)
+    for ax in panels[len(knobs) + 1:]:
+        ax.axis("off")
     fig.tight_layout()
     fig.savefig(pdf)
     fig.savefig(png, dpi=120)
