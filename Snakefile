@@ -27,6 +27,7 @@ include: "workflow/rules/simulate.smk"
 include: "workflow/rules/topology.smk"
 include: "workflow/rules/analysis.smk"
 include: "workflow/rules/figures.smk"
+include: "workflow/rules/claims.smk"
 include: "workflow/rules/accuracy.smk"
 
 
@@ -34,8 +35,9 @@ report: "workflow/report/workflow.rst"
 
 
 rule all:
-    """Every artefact of the preset: Table 1 and Figs 1-18."""
+    """Every artefact of the preset: Table 1, Figs 1-18 and the claims table."""
     input:
         f"{RESULTS}/config.resolved.yaml",
         ARTEFACTS,
+        CLAIMS_OUT,
     default_target: True

@@ -41,6 +41,16 @@ def test_gained_and_lost_contacts():
     assert lose.tolist() == [False, True, True, True, False]
 
 
+def test_coordination_of_touching_leaves_out_contact_free_particles():
+    from packings.analysis.tables import coordination_of_touching
+
+    # a triangle (0, 1, 2) and a pair (3, 4); particles 5..9 touch nothing
+    i, j = [0, 1, 2, 3], [1, 2, 0, 4]
+    assert coordination_of_touching(i, j, 10) == pytest.approx(2 * 4 / 5)
+    assert coordination_of_touching(i, j, 5) == coordination_of_touching(i, j, 10)
+    assert np.isnan(coordination_of_touching([], [], 10))
+
+
 def test_table1_rows_match_the_reference_and_scale_the_energy_ratio():
     phi, p = _branch()
     stage = (p < 0.022).astype(int)

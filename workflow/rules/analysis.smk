@@ -60,6 +60,7 @@ rule table1_data:
     """Table 1: phi_j, phi(p_z), E_k/E_p(p_z), C(p_z) per mu, with the paper's values."""
     input:
         series=expand(f"{RESULTS}/analysis/load_mu{{mu}}_series.csv", mu=MUS),
+        runs=expand(f"{RESULTS}/sim/load_mu{{mu}}.h5", mu=MUS),
     output:
         f"{RESULTS}/analysis/table1.csv",
     log:
@@ -68,6 +69,7 @@ rule table1_data:
     params:
         kind="table1",
         mus=MUS,
+        n=N_PARTICLES,
         loading_rate=config["loading"]["strain_rate"],
     script:
         "../scripts/analysis.py"

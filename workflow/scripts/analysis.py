@@ -7,7 +7,9 @@ import pandas as pd
 from packings.analysis import EventParams, event_summary, events_of_series, window_averages
 from packings.analysis.events import event_particles
 from packings.analysis.runs import frame_table, series_table
-from packings.analysis.tables import table1
+from packings.analysis.tables import coordination_of_touching, table1
+from packings.io import read_frame
+from packings.workflow import pz_frame
 
 sm = snakemake  # noqa: F821
 kind = sm.params.kind
@@ -35,7 +37,13 @@ with open(sm.log[0], "w") as log:
     elif kind == "table1":
         series = {float(mu): pd.read_csv(p) for mu, p in zip(sm.params.mus, sm.input.series,
                                                               strict=True)}
-        table1(series, float(sm.params.loading_rate)).to_csv(sm.output[0], index=False)
+        touching = {}
+        for mu, run in zip(sm.params.mus, sm.input.runs, strict=True):
+            con = read_frame(run, pz_frame(run))["contacts"]
+            touching[float(mu)] = coordination_of_touching(con["i"], con["j"],
+                                                           int(sm.params.n))
+        table1(series, float(sm.params.loading_rate), c_touching=touching).to_csv(
+            sm.output[0], index=False)
     elif kind == "event_particles":
         event_particles(sm.input.run, pd.read_csv(sm.input.frames),
                         pd.read_csv(sm.input.events)).to_csv(sm.output[0], index=False)

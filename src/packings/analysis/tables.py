@@ -27,8 +27,19 @@ def pz_row(series: pd.DataFrame) -> pd.Series:
     return first.iloc[-1]
 
 
+def coordination_of_touching(i, j, n_particles: int) -> float:
+    """C = 2M/N_c with N_c the particles that touch at least one other (contact-free
+    particles left out): the reading of the paper's C that its Table 1 values follow."""
+    i, j = np.asarray(i), np.asarray(j)
+    touching = np.count_nonzero(np.bincount(np.r_[i, j].astype(np.int64),
+                                            minlength=n_particles))
+    return 2.0 * i.size / touching if touching else math.nan
+
+
 def table1(load_series: dict[float, pd.DataFrame], loading_rate: float,
-           p_low: float = 1e-3) -> pd.DataFrame:
+           p_low: float = 1e-3, c_touching: dict[float, float] | None = None) -> pd.DataFrame:
+    """Table 1 per mu from its loading series; `c_touching`: C at p_z over the particles with
+    contacts (`coordination_of_touching` of the p_z frame), a column beside C = 2M/N."""
     ref = reference_table1()
     rows = []
     for mu, s in sorted(load_series.items()):
@@ -36,7 +47,8 @@ def table1(load_series: dict[float, pd.DataFrame], loading_rate: float,
         ek_ep = float(at["ek"] / at["ep"]) if at["ep"] > 0 else float("nan")
         row = {"mu": mu, "phi_j": jamming_fraction(s["phi"], s["p_contact"], p_low,
                                                     p_stop=float(at["p"])),
-               "phi_pz": float(at["phi"]), "ek_ep_pz": ek_ep, "c_pz": float(at["c"])}
+               "phi_pz": float(at["phi"]), "ek_ep_pz": ek_ep, "c_pz": float(at["c"]),
+               "c_pz_touching": (c_touching or {}).get(mu, math.nan)}
         for lo in P_LOWS:
             row[f"phi_j_plow{lo:g}"] = jamming_fraction(s["phi"], s["p_contact"], lo,
                                                         p_stop=float(at["p"]))
@@ -55,6 +67,7 @@ def table1(load_series: dict[float, pd.DataFrame], loading_rate: float,
     df["d_phi_j"] = df["phi_j"] - df["ref_phi_j"]
     df["d_phi_pz"] = df["phi_pz"] - df["ref_phi_pz"]
     df["d_c_pz"] = df["c_pz"] - df["ref_c_pz"]
+    df["d_c_pz_touching"] = df["c_pz_touching"] - df["ref_c_pz"]
     df["phi_pz_minus_phi_j"] = df["phi_pz"] - df["phi_j"]
     df["ref_phi_pz_minus_phi_j"] = df["ref_phi_pz"] - df["ref_phi_j"]
     # the base-line E_k/E_p scales as rate^2 (paper Sec. 4.2): compare at the paper's rate

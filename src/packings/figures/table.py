@@ -18,6 +18,7 @@ COLUMNS = [
     ("E_k/E_p(p_z)", "ek_ep_pz", None, None, "ratio"),
     ("E_k/E_p(p_z) rate-scaled", "ek_ep_pz_rate_scaled", "ref_ek_ep_pz", None, "ratio"),
     ("C(p_z)", "c_pz", "ref_c_pz", "d_c_pz", "c"),
+    ("C(p_z) of touching particles", "c_pz_touching", "ref_c_pz", "d_c_pz_touching", "c"),
     ("phi(p_z)-phi_j", "phi_pz_minus_phi_j", "ref_phi_pz_minus_phi_j", None, "phi"),
 ]
 

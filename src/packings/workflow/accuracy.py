@@ -134,9 +134,17 @@ def _load_observables(st: State, mu: float, rate: float, p_z: float, fraction=0.
             "ek_ep_pz_over_rate2": float(at["ek"] / at["ep"]) / rate**2}, int(at["step"] - s["step"].iloc[0])
 
 
-def loading_rate_knob(n=250, seed=3, mu=0.1, rates=(1e-3, 1e-4, 1e-5), p_z=0.022):
-    """Loading strain rate: phi_j, phi(p_z), C(p_z), E_k/E_p(p_z)/rate^2 (reference: slowest)."""
-    start = prepared(n, seed)
+def common_start(n: int, seed: int, prep: dict | None = None) -> State:
+    """The preset's common start (its `preparation` block: placement, kinetic; the schema's
+    defaults where absent) for n particles."""
+    p = {**PREPARATION_DEFAULTS, **(prep or {})}
+    return prepare_random(preparation_scene(n, seed, f"{p['placement']}+{p['kinetic']}", p))
+
+
+def loading_rate_knob(n=250, seed=3, mu=0.1, rates=(1e-3, 1e-4, 1e-5), p_z=0.022, prep=None):
+    """Loading strain rate: phi_j, phi(p_z), C(p_z), E_k/E_p(p_z)/rate^2 (reference: slowest),
+    from the preset's common start (`prep`: its preparation block)."""
+    start = common_start(n, seed, prep)
     res = []
     for rate in rates:
         with _timer() as c:
@@ -150,15 +158,16 @@ def loading_rate_knob(n=250, seed=3, mu=0.1, rates=(1e-3, 1e-4, 1e-5), p_z=0.022
     return pd.DataFrame(rows, columns=COLUMNS), {}
 
 
-def system_size_knob(sizes=(250, 500, 1000), seeds=(1, 2), mu=0.1, rate=1e-4, p_z=0.022):
+def system_size_knob(sizes=(250, 500, 1000), seeds=(1, 2), mu=0.1, rate=1e-4, p_z=0.022,
+                     prep=None):
     """System size N: mean over seeds of phi_j, phi(p_z), C(p_z) (reference: the largest N),
-    their spread over seeds, and the cost."""
+    their spread over seeds, and the cost; from the preset's common start."""
     per = {}
     for n in sizes:
         vals, cost = [], {"wall_s": 0.0, "cpu_s": 0.0, "particle_steps": 0}
         for seed in seeds:
             with _timer() as c:
-                obs, steps = _load_observables(prepared(n, seed), mu, rate, p_z)
+                obs, steps = _load_observables(common_start(n, seed, prep), mu, rate, p_z)
             vals.append(obs)
             cost["wall_s"] += c["wall_s"]
             cost["cpu_s"] += c["cpu_s"]
@@ -182,7 +191,9 @@ def output_interval_knob(frames: list, series: pd.DataFrame, mu: float,
     """Frame spacing in the zoom window: window-averaged W2 (beta0, normal and tangential) and
     the number of detected events, against the densest spacing. `frames`: list of
     FrameTopology in order; `series`: the run's series with ek_ep."""
-    from packings.analysis.events import detect_events
+    from dataclasses import replace
+
+    from packings.analysis.events import EventParams, events_of_series
     from packings.topology import frame_distances
 
     res = []
@@ -195,7 +206,12 @@ def output_interval_knob(frames: list, series: pd.DataFrame, mu: float,
                     if rec.get("dim") == 0:
                         w[rec["network"]].append(rec["w2"])
         ser = series.iloc[::stride]
-        events = len(detect_events(ser["p"], ser["ek_ep"]))
+        # the detector's row counts scaled with the spacing: each spans the same strain
+        prm = EventParams()
+        prm = replace(prm, quiet_rows=max(1, round(prm.quiet_rows / stride)),
+                      smooth_rows=max(1, round(prm.smooth_rows / stride)))
+        found = events_of_series(ser, prm)
+        events = int((found["kind"] == "event").sum()) if len(found) else 0
         obs = {"W2b0_n_mean": float(np.mean(w["normal"])) if w["normal"] else math.nan,
                "events": float(events)}
         if mu > 0 and w["tangential"]:
@@ -235,7 +251,8 @@ def distance_tolerance_knob(pairs: list[tuple[np.ndarray, np.ndarray]],
 # and initial.kinetic)
 PREPARATIONS = ("compress+as_compressed", "compress+quenched", "compress+relaxed",
                 "random+quenched")
-PREPARATION_DEFAULTS = {"phi0": 0.5, "phi_start": 0.3, "strain_rate": 1e-3,
+PREPARATION_DEFAULTS = {"placement": "random", "kinetic": "quenched", "phi0": 0.5,
+                        "phi_start": 0.3, "strain_rate": 1e-3,
                         "relax_until": {"ek": 1e-10}, "relax_max_duration": 1e4,
                         "overlap_tolerance": 1e-6}
 

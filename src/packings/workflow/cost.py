@@ -150,12 +150,12 @@ def format_estimate(config: dict, cores: int = 2) -> str:
              f"{'predicted':>12}"]
     for c in costs:
         lines.append(f"{c.rule:<15}{c.wildcards:<26}{c.steps:>12d}{c.particle_steps:>16.3g}"
-                     f"{c.frames:>8d}{_human(c.seconds):>12}")
+                     f"{c.frames:>8d}{human_duration(c.seconds):>12}")
     total = sum(c.seconds for c in costs)
     threads = int(config["threads"])
     slots = max(1, cores // threads)
-    lines.append(f"sum over rules: {_human(total)}; on {cores} cores ({slots} rule(s) at a time, "
-                 f"{threads} thread(s) each): ~{_human(_makespan(costs, slots))}")
+    lines.append(f"sum over rules: {human_duration(total)}; on {cores} cores ({slots} rule(s) at a time, "
+                 f"{threads} thread(s) each): ~{human_duration(_makespan(costs, slots))}")
     return "\n".join(lines)
 
 
@@ -175,7 +175,8 @@ def _makespan(costs: list[RuleCost], cores: int) -> float:
     return first + max(loads)
 
 
-def _human(seconds: float) -> str:
+def human_duration(seconds: float) -> str:
+    """Seconds as text: s below 2 min, min below 2 h, h below 3 days, then days."""
     if seconds < 120:
         return f"{seconds:.0f} s"
     if seconds < 7200:

@@ -30,10 +30,11 @@ def run_knob(knob: str, config: dict, zoom_runs: list[str], out: str, log=None) 
                   file=log)
     elif knob == "loading_rate":
         df, _ = acc.loading_rate_knob(n=a["n"], seed=a["seed"], rates=tuple(a["loading_rates"]),
-                                      p_z=p_z)
+                                      p_z=p_z, prep=config.get("preparation"))
     elif knob == "system_size":
         df, _ = acc.system_size_knob(sizes=tuple(a["sizes"]), seeds=tuple(a["seeds"]),
-                                     rate=float(a["size_rate"]), p_z=p_z)
+                                     rate=float(a["size_rate"]), p_z=p_z,
+                                     prep=config.get("preparation"))
     elif knob == "preparation":
         rate = a.get("preparation_rate")
         rate = float(config["loading"]["strain_rate"] if rate is None else rate)

@@ -1,0 +1,1627 @@
+"""Which findings of the paper a run reproduces: one row per checkable statement of the paper's
+Sections 3-5 and appendices, the quantity this run gives for it, a criterion written from the
+paper's words, and a verdict (`holds`, `fails`, `not resolved here`) with its reason.
+
+(a) Criterion functions (`falls_with_mu`, `power_law_slope`, `peaks_coincide`, ...): small and
+    pure, each returns a :class:`Verdict` with the value it measured.
+(b) :data:`CLAIMS`: the registry, one :class:`Claim` per statement; its `compute` turns the
+    run's tables (:class:`RunData`, read by :func:`load_inputs`) into a verdict.
+(c) :func:`claims_table`, :func:`claims_markdown` and :func:`caption_rst` (the verdicts of one
+    figure, included by its report caption).
+
+Spread. Every decision is taken on +-2 sigma of the run's own spread: a slope, a level or a
+ratio holds when its 2-sigma interval lies on the side the paper states, fails when it lies
+on the other side, and is not resolved here when it straddles the bound. Sigma is the standard
+deviation of the frames of the pressure window (window averages, as the paper's error bars),
+the scatter of a loading branch about a local linear fit (values at fixed phi or at p_z), the
+spread of block medians of the quiet rows (base-lines, levels), sqrt(n) for counts, and the
+event-to-event spread for decay times. The presets have one seed each, so no seed spread
+enters.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from packings.workflow.cost import human_duration
+
+HOLDS, FAILS, UNRESOLVED = "holds", "fails", "not resolved here"
+VERDICTS = (HOLDS, FAILS, UNRESOLVED)
+COLUMNS = ["id", "section", "figure", "statement", "quantity", "criterion", "paper", "run",
+           "verdict", "why"]
+PAPER_N = 4096
+PAPER_LOADING_RATE = 1e-7
+PAPER_ZOOM_RATE = 1e-8
+PAPER_SLOW_RATES = (1e-8, 1e-9)
+LN10 = math.log(10.0)
+
+
+# ---------------------------------------------------------------------------------------------
+# (a) criterion functions
+# ---------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Verdict:
+    """Outcome of a criterion: the verdict, the value measured (text) and, unless it holds,
+    why."""
+
+    verdict: str
+    value: str
+    why: str = ""
+
+
+def _g(x) -> str:
+    try:
+        x = float(x)
+    except (TypeError, ValueError):
+        return "nan"
+    if not math.isfinite(x):
+        return "inf" if x == math.inf else "nan"
+    return f"{x:.3g}"
+
+
+def _mu_text(mu: float) -> str:
+    return "0" if mu == 0 else f"{mu:g}"
+
+
+def _sig(sigma, n: int) -> np.ndarray:
+    if sigma is None:
+        return np.full(n, np.nan)
+    s = np.asarray(sigma, dtype=float).ravel()
+    return np.full(n, float(s[0])) if s.size == 1 else s.astype(float)
+
+
+def _to_log(y: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """log10 of y (NaN where y <= 0) and the propagated sigma."""
+    ok = np.isfinite(y) & (y > 0)
+    ly = np.log10(np.where(ok, y, 1.0))
+    ly[~ok] = np.nan
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ls = np.where(ok, s / (np.where(ok, y, 1.0) * LN10), np.nan)
+    return ly, ls
+
+
+def _prepare(x, y, sigma=None, log=False):
+    """Finite (x, y, sigma) sorted by x; y and sigma in log10 when `log`."""
+    x = np.asarray(x, dtype=float).ravel()
+    y = np.asarray(y, dtype=float).ravel()
+    s = _sig(sigma, y.size)
+    if log:
+        y, s = _to_log(y, s)
+    ok = np.isfinite(x) & np.isfinite(y)
+    x, y, s = x[ok], y[ok], s[ok]
+    order = np.argsort(x, kind="stable")
+    return x[order], y[order], s[order]
+
+
+def _fit(x: np.ndarray, y: np.ndarray, s: np.ndarray) -> tuple[float, float, float]:
+    """Straight line y(x): slope, its standard error and the residual standard deviation.
+    With every sigma known the fit is weighted and the error inflated by sqrt(chi2/dof) when
+    the points scatter more than their sigma; else the error comes from the residuals."""
+    n = x.size
+    if n < 2 or np.unique(x).size < 2:
+        return math.nan, math.nan, math.nan
+    known = bool(np.all(np.isfinite(s) & (s > 0)))
+    w = 1.0 / s ** 2 if known else np.ones(n)
+    xm, ym = np.sum(w * x) / np.sum(w), np.sum(w * y) / np.sum(w)
+    sxx = float(np.sum(w * (x - xm) ** 2))
+    slope = float(np.sum(w * (x - xm) * (y - ym)) / sxx)
+    res = y - ym - slope * (x - xm)
+    sd = math.sqrt(float(np.sum(res ** 2)) / (n - 2)) if n > 2 else math.nan
+    if known:
+        se = math.sqrt(1.0 / sxx)
+        if n > 2:
+            se *= math.sqrt(max(1.0, float(np.sum(w * res ** 2)) / (n - 2)))
+    else:
+        se = math.sqrt(float(np.sum(res ** 2)) / (n - 2) / sxx) if n > 2 else math.nan
+    return slope, se, sd
+
+
+def _interval(lo: float, hi: float, a: float, b: float) -> str:
+    """[lo, hi] against the band [a, b]: inside holds, disjoint fails, else not resolved."""
+    if lo >= a and hi <= b:
+        return HOLDS
+    if hi < a or lo > b:
+        return FAILS
+    return UNRESOLVED
+
+
+def combine(parts: Sequence[Verdict], labels: Sequence[str] | None = None) -> Verdict:
+    """All parts must hold; one failing part fails the whole; otherwise not resolved."""
+    labels = list(labels) if labels is not None else [""] * len(parts)
+    value = "; ".join(f"{lab}{p.value}" for lab, p in zip(labels, parts, strict=True))
+    if any(p.verdict == FAILS for p in parts):
+        why = "; ".join(f"{lab}{p.why}" for lab, p in zip(labels, parts, strict=True)
+                        if p.verdict == FAILS)
+        return Verdict(FAILS, value, why)
+    if parts and all(p.verdict == HOLDS for p in parts):
+        return Verdict(HOLDS, value)
+    why = "; ".join(f"{lab}{p.why}" for lab, p in zip(labels, parts, strict=True)
+                    if p.verdict == UNRESOLVED)
+    return Verdict(UNRESOLVED, value, why or "no data")
+
+
+def mu_axis(mu) -> np.ndarray:
+    """log10 mu, with mu = 0 placed one decade below the smallest positive mu."""
+    mu = np.asarray(mu, dtype=float)
+    pos = mu[mu > 0]
+    zero_at = float(np.log10(pos.min())) - 1.0 if pos.size else 0.0
+    return np.where(mu > 0, np.log10(np.where(mu > 0, mu, 1.0)), zero_at)
+
+
+def _trend(mu, values, sigma, sign: int, log: bool) -> Verdict:
+    mu = np.asarray(mu, dtype=float).ravel()
+    y = np.asarray(values, dtype=float).ravel()
+    s = _sig(sigma, y.size)
+    if log:
+        y, s = _to_log(y, s)
+    ok = np.isfinite(mu) & np.isfinite(y)
+    order = np.argsort(mu[ok], kind="stable")
+    m, y, s = mu[ok][order], y[ok][order], s[ok][order]
+    x = mu_axis(m)
+    if y.size < 3:
+        return Verdict(UNRESOLVED, f"{y.size} finite value(s)",
+                       f"a trend with mu needs at least 3 values of mu, this run gives {y.size}")
+    slope, se, sd = _fit(x, y, s)
+    unit = "log10 units" if log else "units"
+    value = f"slope {slope:+.3g} +- {2 * se:.2g} ({unit} per decade of mu, 2 sigma)"
+    if not math.isfinite(se):
+        return Verdict(UNRESOLVED, value, "no spread to judge the slope")
+    ss = s if bool(np.all(np.isfinite(s) & (s > 0))) else np.full(s.shape, sd)
+    against = []
+    for i in range(y.size - 1):
+        tol = 2.0 * math.hypot(ss[i], ss[i + 1])
+        if math.isfinite(tol) and sign * (y[i + 1] - y[i]) < -tol:
+            against.append(f"{_mu_text(m[i])} -> {_mu_text(m[i + 1])}")
+    word = "rise" if sign < 0 else "fall"
+    if against:
+        return Verdict(FAILS, value, f"the step(s) mu = {', '.join(against)} {word} by more "
+                       "than 2 sigma")
+    if sign * slope - 2 * se > 0:
+        return Verdict(HOLDS, value)
+    if sign * slope + 2 * se < 0:
+        return Verdict(FAILS, value, "the fitted slope has the opposite sign beyond 2 sigma")
+    return Verdict(UNRESOLVED, value, f"the fitted slope is within 2 sigma ({2 * se:.2g}) of "
+                   "zero: the change across mu is inside this run's spread")
+
+
+def falls_with_mu(mu, values, sigma=None, log: bool = False) -> Verdict:
+    """Falls with mu: the slope of a fit against log10 mu (weights 1/sigma^2, mu = 0 a decade
+    below the smallest mu) below zero by more than 2 sigma, and no step between neighbouring
+    mu rising by more than 2 sigma of the two points."""
+    return _trend(mu, values, sigma, -1, log)
+
+
+def rises_with_mu(mu, values, sigma=None, log: bool = False) -> Verdict:
+    """Rises with mu: as :func:`falls_with_mu` with the signs exchanged."""
+    return _trend(mu, values, sigma, +1, log)
+
+
+def constant_with_mu(mu, values, sigma, log: bool = False) -> Verdict:
+    """Constant within the error bars: every value within 2 of its own sigma of the weighted
+    mean."""
+    mu = np.asarray(mu, dtype=float).ravel()
+    v = np.asarray(values, dtype=float).ravel()
+    s = _sig(sigma, v.size)
+    ok = np.isfinite(v) & np.isfinite(s) & (s > 0)
+    if log:
+        ok &= v > 0
+    if ok.sum() < 2:
+        return Verdict(UNRESOLVED, f"{int(ok.sum())} value(s) with a spread",
+                       "constancy needs at least 2 values of mu with a spread")
+    y, ys = (_to_log(v[ok], s[ok]) if log else (v[ok], s[ok]))
+    w = 1.0 / ys ** 2
+    mean = float(np.sum(w * y) / np.sum(w))
+    dev = np.abs(y - mean) / ys
+    k = int(np.argmax(dev))
+    centre = 10 ** mean if log else mean
+    value = (f"{_g(v[ok].min())} to {_g(v[ok].max())}, mean {_g(centre)}, largest deviation "
+             f"{dev[k]:.2g} sigma (mu = {_mu_text(mu[ok][k])})")
+    if dev[k] <= 2.0:
+        return Verdict(HOLDS, value)
+    return Verdict(FAILS, value, f"mu = {_mu_text(mu[ok][k])} lies {dev[k]:.2g} sigma from "
+                   "the mean (more than 2)")
+
+
+def _split(mu, values, sigma, knee: float):
+    mu = np.asarray(mu, dtype=float).ravel()
+    v = np.asarray(values, dtype=float).ravel()
+    s = _sig(sigma, v.size)
+    low = (mu > 0) & (mu <= knee * (1 + 1e-9))
+    high = mu >= knee * (1 - 1e-9)
+    return (mu[low], v[low], s[low]), (mu[high], v[high], s[high])
+
+
+def rises_then_flat(mu, values, sigma, knee: float = 0.3, log: bool = False) -> Verdict:
+    """Rises with mu up to `knee` (:func:`rises_with_mu` on 0 < mu <= knee), then constant
+    (:func:`constant_with_mu` on mu >= knee)."""
+    low, high = _split(mu, values, sigma, knee)
+    return combine([rises_with_mu(*low, log=log), constant_with_mu(*high, log=log)],
+                   [f"mu <= {knee:g}: ", f"mu >= {knee:g}: "])
+
+
+def falls_then_flat(mu, values, sigma, knee: float = 0.3, log: bool = False) -> Verdict:
+    """Falls with mu up to `knee`, then constant (as :func:`rises_then_flat`)."""
+    low, high = _split(mu, values, sigma, knee)
+    return combine([falls_with_mu(*low, log=log), constant_with_mu(*high, log=log)],
+                   [f"mu <= {knee:g}: ", f"mu >= {knee:g}: "])
+
+
+def constant_within(values, target: float, tol: float, sigma=None,
+                    labels: Sequence[str] | None = None) -> Verdict:
+    """Every value +- 2 sigma inside target +- tol (one straddling the band: not resolved)."""
+    v = np.asarray(values, dtype=float).ravel()
+    s = np.nan_to_num(_sig(sigma, v.size), nan=0.0)
+    labels = list(labels) if labels is not None else [str(i) for i in range(v.size)]
+    ok = np.isfinite(v)
+    if not ok.any():
+        return Verdict(UNRESOLVED, "no finite value", "no finite value")
+    out = {k: [] for k in VERDICTS}
+    for x, e, lab in zip(v[ok], s[ok], np.asarray(labels, dtype=object)[ok], strict=True):
+        out[_interval(x - 2 * e, x + 2 * e, target - tol, target + tol)].append(str(lab))
+    value = (f"{_g(v[ok].min())} to {_g(v[ok].max())} (2 sigma up to {_g(2 * s[ok].max())})"
+             if ok.sum() > 1 else f"{_g(v[ok][0])} +- {_g(2 * s[ok][0])}")
+    if out[FAILS]:
+        return Verdict(FAILS, value, f"outside {target:g} +- {tol:g} beyond 2 sigma: "
+                       + ", ".join(out[FAILS]))
+    if out[UNRESOLVED]:
+        return Verdict(UNRESOLVED, value, f"the 2-sigma interval straddles the band "
+                       f"{target:g} +- {tol:g}: " + ", ".join(out[UNRESOLVED]))
+    return Verdict(HOLDS, value)
+
+
+def within_factor(value: float, target: float, factor: float, sigma: float | None = None
+                  ) -> Verdict:
+    """value +- 2 sigma inside [target / factor, target x factor]."""
+    v = float(value)
+    s = 0.0 if sigma is None or not math.isfinite(float(sigma)) else float(sigma)
+    if not math.isfinite(v):
+        return Verdict(UNRESOLVED, "nan", "no finite value")
+    text = f"{_g(v)} +- {_g(2 * s)}"
+    verdict = _interval(v - 2 * s, v + 2 * s, target / factor, target * factor)
+    why = {HOLDS: "", FAILS: f"outside {target:g} within a factor {factor:g}",
+           UNRESOLVED: f"the 2-sigma interval straddles a bound of {target:g} x/ {factor:g}"}
+    return Verdict(verdict, text, why[verdict])
+
+
+def slope_between(x, y, lo: float, hi: float, sigma=None) -> Verdict:
+    """Log-log slope of y(x) with its 2-sigma interval inside [lo, hi] (sigma of y, the fit
+    weighted and error inflated as in :func:`falls_with_mu`; two points need a sigma)."""
+    x = np.asarray(x, dtype=float).ravel()
+    lx = np.log10(np.where(x > 0, x, np.nan))
+    lx, ly, ls = _prepare(lx, y, sigma, log=True)
+    if ly.size < 2:
+        return Verdict(UNRESOLVED, f"{ly.size} point(s)",
+                       f"a slope needs at least 2 points, this run gives {ly.size}")
+    slope, se, _ = _fit(lx, ly, ls)
+    if not math.isfinite(se):
+        return Verdict(UNRESOLVED, f"slope {slope:.3g} from {ly.size} points",
+                       "two points without a spread: no error on the slope")
+    value = f"slope {slope:.3g} +- {2 * se:.2g} (2 sigma, {ly.size} points)"
+    verdict = _interval(slope - 2 * se, slope + 2 * se, lo, hi)
+    why = {HOLDS: "", FAILS: f"outside [{lo:g}, {hi:g}] beyond 2 sigma",
+           UNRESOLVED: f"the 2-sigma interval straddles a bound of [{lo:g}, {hi:g}]"}
+    return Verdict(verdict, value, why[verdict])
+
+
+def power_law_slope(x, y, expect: float, tol: float, sigma=None) -> Verdict:
+    """y ~ x^expect: the log-log slope inside expect +- tol (:func:`slope_between`)."""
+    return slope_between(x, y, expect - tol, expect + tol, sigma)
+
+
+def ratio_at_least(a: float, b: float, factor: float) -> Verdict:
+    """a / b >= factor (a > 0 = b counts as an infinite ratio)."""
+    a, b = float(a), float(b)
+    if not (math.isfinite(a) and math.isfinite(b)) or a < 0 or b < 0 or (a == 0 and b == 0):
+        return Verdict(UNRESOLVED, f"{_g(a)} / {_g(b)}", "no finite positive pair to compare")
+    r = math.inf if b == 0 else a / b
+    value = f"{_g(a)} / {_g(b)} = {_g(r)}"
+    if r >= factor:
+        return Verdict(HOLDS, value)
+    return Verdict(FAILS, value, f"the ratio is below {factor:g}")
+
+
+def count_between(n: float, lo: int, hi: int) -> Verdict:
+    """lo <= n <= hi."""
+    n = float(n)
+    if not math.isfinite(n):
+        return Verdict(UNRESOLVED, "nan", "no count")
+    if lo <= n <= hi:
+        return Verdict(HOLDS, f"{n:g}")
+    return Verdict(FAILS, f"{n:g}", f"outside {lo} to {hi}")
+
+
+def positive_mean(values) -> Verdict:
+    """Mean above zero by more than 2 standard errors (at least 5 values)."""
+    v = np.asarray(values, dtype=float).ravel()
+    v = v[np.isfinite(v)]
+    if v.size < 5:
+        return Verdict(UNRESOLVED, f"{v.size} value(s)", "fewer than 5 values")
+    m, se = float(v.mean()), float(v.std(ddof=1)) / math.sqrt(v.size)
+    value = f"mean {_g(m)} +- {_g(2 * se)} (2 sigma, {v.size} values)"
+    if m - 2 * se > 0:
+        return Verdict(HOLDS, value)
+    if m + 2 * se < 0:
+        return Verdict(FAILS, value, "the mean is negative beyond 2 sigma")
+    return Verdict(UNRESOLVED, value, "the mean is within 2 sigma of zero")
+
+
+def collapses(values, factor: float) -> Verdict:
+    """The curves collapse: largest over smallest positive value at most `factor`."""
+    v = np.asarray(values, dtype=float).ravel()
+    v = v[np.isfinite(v) & (v > 0)]
+    if v.size < 2:
+        return Verdict(UNRESOLVED, f"{v.size} value(s)", "fewer than 2 values")
+    r = float(v.max() / v.min())
+    if r <= factor:
+        return Verdict(HOLDS, f"max/min = {_g(r)}")
+    return Verdict(FAILS, f"max/min = {_g(r)}", f"spread larger than a factor {factor:g}")
+
+
+def peaks_coincide(runs: Iterable[Sequence], quantile: float = 0.9,
+                   min_fraction: float = 2 / 3) -> Verdict:
+    """Events are captured by a distance series: for each event, the largest distance among the
+    frame pairs overlapping it exceeds the `quantile` of the pairs outside every event; holds
+    when at least `min_fraction` of the events do.
+
+    `runs`: (pair_start, pair_end, distance, event_start, event_end) per run, in one
+    coordinate (strain); runs with fewer than 5 pairs outside events are skipped."""
+    hits = []
+    for a, b, w, es, ee in runs:
+        a, b, w = (np.asarray(z, dtype=float).ravel() for z in (a, b, w))
+        es, ee = np.asarray(es, dtype=float).ravel(), np.asarray(ee, dtype=float).ravel()
+        if es.size == 0 or w.size < 5:
+            continue
+        inside = (b[:, None] >= es[None, :]) & (a[:, None] <= ee[None, :])
+        quiet = ~inside.any(axis=1) & np.isfinite(w)
+        if quiet.sum() < 5:
+            continue
+        threshold = float(np.quantile(w[quiet], quantile))
+        for k in range(es.size):
+            sel = inside[:, k] & np.isfinite(w)
+            if sel.any():
+                hits.append(bool(w[sel].max() > threshold))
+    if not hits:
+        return Verdict(UNRESOLVED, "no event", "no event with frame pairs in it (and 5 outside)")
+    frac = float(np.mean(hits))
+    value = f"{sum(hits)} of {len(hits)} events above the {quantile:.0%} quantile of quiet pairs"
+    if frac >= min_fraction:
+        return Verdict(HOLDS, value)
+    return Verdict(FAILS, value, f"fewer than {min_fraction:.0%} of the events")
+
+
+def drops_during_events(runs: Iterable[Sequence], pre_rows: int = 20, sigmas: float = 2.0,
+                        min_relative: float = 0.1, min_fraction: float = 2 / 3) -> Verdict:
+    """A level drops considerably during events: the minimum within the event lies below the
+    mean of the quiet rows just before it by more than `sigmas` x the row-to-row noise of the
+    quiet rows and by at least `min_relative` of that mean; holds when at least
+    `min_fraction` of the events do.
+
+    `runs`: (values, event_start_rows, event_end_rows, quiet_mask) per run."""
+    hits = []
+    for v, starts, ends, quiet in runs:
+        v = np.asarray(v, dtype=float).ravel()
+        idx = np.flatnonzero(np.asarray(quiet, dtype=bool) & np.isfinite(v))
+        if idx.size < 6:
+            continue
+        dv = np.diff(v[idx])[np.diff(idx) == 1]
+        if dv.size < 5:
+            continue
+        noise = 1.4826 * float(np.median(np.abs(dv - np.median(dv)))) / math.sqrt(2.0)
+        for s, e in zip(np.asarray(starts, int), np.asarray(ends, int), strict=True):
+            pre = idx[(idx >= s - pre_rows) & (idx < s)]
+            seg = v[s:max(int(e), int(s) + 1)]
+            if pre.size == 0 or not np.isfinite(seg).any():
+                continue
+            level = float(v[pre].mean())
+            drop = level - float(np.nanmin(seg))
+            hits.append(bool(drop > sigmas * noise and drop >= min_relative * abs(level)))
+    if not hits:
+        return Verdict(UNRESOLVED, "no event", "no event with quiet rows before it")
+    value = f"{sum(hits)} of {len(hits)} events with a drop"
+    if np.mean(hits) >= min_fraction:
+        return Verdict(HOLDS, value)
+    return Verdict(FAILS, value, f"fewer than {min_fraction:.0%} of the events drop")
+
+
+def undershoots_by_mu(mu, n_undershoots, n_events, knee: float = 0.3) -> Verdict:
+    """Undershoots for 0 < mu < knee, none for mu = 0 and mu > knee (knee itself is neither)."""
+    mu = np.asarray(mu, dtype=float).ravel()
+    nu = np.nan_to_num(np.asarray(n_undershoots, dtype=float).ravel())
+    ne = np.nan_to_num(np.asarray(n_events, dtype=float).ravel())
+    value = ", ".join(f"mu {_mu_text(m)}: {u:g}/{e:g}" for m, u, e in
+                      zip(mu, nu, ne, strict=True)) + " (undershoots/events)"
+    if ne.sum() == 0:
+        return Verdict(UNRESOLVED, value, "no event at any mu")
+    outer = (mu == 0) | (mu > knee * (1 + 1e-9))
+    mid = (mu > 0) & (mu < knee * (1 - 1e-9))
+    if (nu[outer] > 0).any():
+        bad = ", ".join(_mu_text(m) for m in mu[outer & (nu > 0)])
+        return Verdict(FAILS, value, f"undershoots at mu = {bad}")
+    if (nu[mid] > 0).any():
+        return Verdict(HOLDS, value)
+    return Verdict(UNRESOLVED, value, "no undershoot at any mu")
+
+
+def undershoots_at_slow_rates(rates, n_undershoots, n_events) -> Verdict:
+    """Undershoots appear for slow compression: the share of events followed by one is larger
+    at the slowest rate than at the fastest."""
+    r = np.asarray(rates, dtype=float).ravel()
+    nu = np.nan_to_num(np.asarray(n_undershoots, dtype=float).ravel())
+    ne = np.nan_to_num(np.asarray(n_events, dtype=float).ravel())
+    value = ", ".join(f"rate {x:g}: {u:g}/{e:g}" for x, u, e in zip(r, nu, ne, strict=True))
+    ok = ne > 0
+    if ok.sum() < 2:
+        return Verdict(UNRESOLVED, value or "no rate", "fewer than 2 rates with events")
+    if nu[ok].sum() == 0:
+        return Verdict(UNRESOLVED, value, "no undershoot at any rate")
+    frac = nu[ok] / ne[ok]
+    slow, fast = frac[np.argmin(r[ok])], frac[np.argmax(r[ok])]
+    if slow > fast:
+        return Verdict(HOLDS, value)
+    return Verdict(FAILS, value, "undershoots at the fastest rate at least as often as at the "
+                   "slowest")
+
+
+CRITERIA: dict[str, Callable[..., Verdict]] = {f.__name__: f for f in (
+    falls_with_mu, rises_with_mu, constant_with_mu, rises_then_flat, falls_then_flat,
+    constant_within, within_factor, slope_between, power_law_slope, ratio_at_least,
+    count_between, positive_mean, collapses, peaks_coincide, drops_during_events,
+    undershoots_by_mu, undershoots_at_slow_rates)}
+
+
+# ---------------------------------------------------------------------------------------------
+# the run's tables
+# ---------------------------------------------------------------------------------------------
+
+class Unresolved(Exception):
+    """A claim cannot be decided from this run's tables (message: why)."""
+
+    data = True  # too few data (the rate, size or frame spacing of the run is the reason)
+
+
+class Missing(Unresolved):
+    """An input table or column is absent."""
+
+    data = False
+
+
+ZOOM_KINDS = ("series", "frames", "events", "summary", "measures", "distances")
+_SUFFIX = {"series": "series", "frames": "frames", "events": "events",
+           "summary": "event_summary", "measures": "measures", "distances": "distances"}
+
+
+@dataclass
+class RunData:
+    """The analysis tables of one run (None / absent keys where a file is missing)."""
+
+    config: dict
+    table1: pd.DataFrame | None = None
+    load_series: dict = field(default_factory=dict)  # mu -> DataFrame
+    load_measures: dict = field(default_factory=dict)  # mu -> DataFrame
+    zoom: dict = field(default_factory=dict)  # (mu, rate) -> {kind: DataFrame}
+    window: pd.DataFrame | None = None
+    event_particles: pd.DataFrame | None = None
+    notes: dict = field(default_factory=dict)  # cost-model sentences, see cost_notes
+
+    @property
+    def n(self) -> int:
+        return int(self.config.get("particles", {}).get("count", 0))
+
+    @property
+    def zoom_rate(self) -> float:
+        return float(self.config["zoom"]["strain_rate"])
+
+    @property
+    def p_z(self) -> float:
+        return float(self.config.get("loading", {}).get("p_z", 0.022))
+
+    def run(self, mu: float, rate: float | None = None) -> dict:
+        """Tables of the zoom run (mu, rate); rate defaults to the zoom rate; {} if absent."""
+        rate = self.zoom_rate if rate is None else rate
+        for (m, r), tables in self.zoom.items():
+            if math.isclose(m, mu, rel_tol=1e-9, abs_tol=1e-15) and math.isclose(r, rate):
+                return tables
+        return {}
+
+    def runs_at(self, rate: float | None = None) -> list[tuple[float, dict]]:
+        rate = self.zoom_rate if rate is None else rate
+        return sorted((m, t) for (m, r), t in self.zoom.items() if math.isclose(r, rate))
+
+    def rates(self, mu: float) -> list[float]:
+        return sorted(r for (m, r) in self.zoom if math.isclose(m, mu))
+
+
+def input_paths(config: Mapping, results: str | Path) -> dict[str, list[str]]:
+    """The analysis tables the claims read, by kind (the claims rule's inputs)."""
+    import packings.workflow as wf
+
+    a = f"{results}/analysis"
+    mus = wf.mu_labels(config)
+    runs = wf.zoom_runs(config)
+    zr = wf.label(config["zoom"]["strain_rate"])
+    out = {"table1": [f"{a}/table1.csv"],
+           "load_series": [f"{a}/load_mu{m}_series.csv" for m in mus],
+           "load_measures": [f"{a}/load_mu{m}_measures.csv" for m in mus]}
+    for kind in ZOOM_KINDS:
+        out[f"zoom_{kind}"] = [f"{a}/zoom_mu{m}_rate{r}_{_SUFFIX[kind]}.csv" for m, r in runs
+                               if kind not in ("measures", "distances") or r == zr]
+    out["window"] = [f"{a}/window_averages.csv"]
+    has01 = any(math.isclose(float(m), 0.1) for m in config["mu"])
+    out["event_particles"] = [f"{a}/event_particles.csv"] if has01 else []
+    return out
+
+
+def _read(path: str | Path) -> pd.DataFrame | None:
+    try:
+        df = pd.read_csv(path, comment="#")
+    except (OSError, ValueError, pd.errors.ParserError):
+        return None
+    return df
+
+
+def load_inputs(config: Mapping, results: str | Path, notes: Mapping | None = None) -> RunData:
+    """Every table of :func:`input_paths` that exists and parses."""
+    import packings.workflow as wf
+
+    paths = input_paths(config, results)
+    data = RunData(config=dict(config), notes=dict(notes or {}))
+    data.table1 = _read(paths["table1"][0])
+    for m in wf.mu_labels(config):
+        for kind, store in (("series", data.load_series), ("measures", data.load_measures)):
+            df = _read(f"{results}/analysis/load_mu{m}_{kind}.csv")
+            if df is not None:
+                store[float(m)] = df
+    for m, r in wf.zoom_runs(config):
+        tables = {}
+        for kind in ZOOM_KINDS:
+            df = _read(f"{results}/analysis/zoom_mu{m}_rate{r}_{_SUFFIX[kind]}.csv")
+            if df is not None:
+                tables[kind] = df
+        if tables:
+            data.zoom[(float(m), float(r))] = tables
+    data.window = _read(paths["window"][0])
+    if paths["event_particles"]:
+        data.event_particles = _read(paths["event_particles"][0])
+    return data
+
+
+# ---------------------------------------------------------------------------------------------
+# quantities computed from the tables
+# ---------------------------------------------------------------------------------------------
+
+def _col(df: pd.DataFrame | None, name: str, what: str) -> np.ndarray:
+    if df is None:
+        raise Missing(f"{what} is missing")
+    if name not in df:
+        raise Missing(f"{what} has no column {name}")
+    return pd.to_numeric(df[name], errors="coerce").to_numpy(float)
+
+
+def _events(tables: Mapping, kind: str = "event") -> pd.DataFrame:
+    ev = tables.get("events")
+    if ev is None or not len(ev):
+        return pd.DataFrame(columns=["kind", "start", "end"])
+    if "kind" not in ev:
+        return ev if kind == "event" else ev.iloc[0:0]
+    return ev[ev["kind"].astype(str).str.strip().str.lower() == kind].reset_index(drop=True)
+
+
+def _quiet(n: int, events: pd.DataFrame | None) -> np.ndarray:
+    """Rows outside every episode (events and the start transient)."""
+    quiet = np.ones(n, dtype=bool)
+    if events is not None and len(events) and {"start", "end"} <= set(events.columns):
+        for a, b in zip(events["start"], events["end"], strict=True):
+            if np.isfinite(a) and np.isfinite(b):
+                quiet[max(int(a), 0):max(int(b), int(a) + 1)] = False
+    return quiet
+
+
+def _baseline(tables: Mapping, column: str, log: bool = True, blocks: int = 8,
+              min_rows: int = 20) -> tuple[float, float]:
+    """Median of `column` over the quiet rows of a zoom series and its sigma (spread of the
+    medians of `blocks` consecutive blocks / sqrt(blocks)); NaN with fewer than `min_rows`."""
+    s = tables.get("series")
+    if s is None:
+        return math.nan, math.nan
+    if column == "ek_ea":
+        ek, ea = _col(s, "ek", "series"), _col(s, "ea", "series")
+        with np.errstate(divide="ignore", invalid="ignore"):
+            v = np.where(ea > 0, ek / ea, np.nan)
+    elif column in s:
+        v = pd.to_numeric(s[column], errors="coerce").to_numpy(float)
+    else:
+        return math.nan, math.nan
+    ok = _quiet(len(s), tables.get("events")) & np.isfinite(v)
+    if log:
+        ok &= v > 0
+    if ok.sum() < min_rows:
+        return math.nan, math.nan
+    y = np.log10(v[ok]) if log else v[ok]
+    meds = np.array([np.median(p) for p in np.array_split(y, blocks)])
+    centre, spread = float(np.median(y)), float(meds.std(ddof=1) / math.sqrt(blocks))
+    if log:
+        return 10 ** centre, 10 ** centre * LN10 * spread
+    return centre, spread
+
+
+def _counts(tables: Mapping) -> tuple[float, float]:
+    """(events, undershoots) of a zoom run, from its summary or else its events table."""
+    summ = tables.get("summary")
+    if summ is not None and len(summ) and "n_events" in summ:
+        nu = summ["n_undershoots"].iloc[0] if "n_undershoots" in summ else math.nan
+        return float(summ["n_events"].iloc[0]), float(nu)
+    if tables.get("events") is None:
+        return math.nan, math.nan
+    ev = _events(tables)
+    nu = ev["undershoot"].astype(str).str.lower().isin(["true", "1"]).sum() \
+        if "undershoot" in ev else math.nan
+    return float(len(ev)), float(nu)
+
+
+def _decay_times(tables: Mapping, factor: float = 2.0, min_rows: int = 3) -> list[float]:
+    """Exponential decay times t_r of E_k/E_p after each complete event: a fit of ln E_k/E_p
+    against t from the peak to where the ratio first falls below `factor` x the base-line."""
+    s = tables.get("series")
+    ev = _events(tables)
+    if s is None or not len(ev) or "t" not in s or "ek_ep" not in s:
+        return []
+    t, r = _col(s, "t", "series"), _col(s, "ek_ep", "series")
+    out = []
+    for _, e in ev.iterrows():
+        if "complete" in e and str(e["complete"]).lower() not in ("true", "1", "1.0"):
+            continue
+        a, b = int(e["peak"]), min(int(e["end"]), len(s))
+        base = float(e.get("base", math.nan))
+        seg = slice(a, b)
+        rr, tt = r[seg], t[seg]
+        if math.isfinite(base) and base > 0:
+            below = np.flatnonzero(~(rr > factor * base))
+            stop = below[0] if below.size else rr.size
+            rr, tt = rr[:stop], tt[:stop]
+        ok = np.isfinite(rr) & (rr > 0)
+        if ok.sum() < min_rows:
+            continue
+        slope = np.polyfit(tt[ok], np.log(rr[ok]), 1)[0]
+        if slope < 0:
+            out.append(-1.0 / float(slope))
+    return out
+
+
+def _local(x, y, x0: float, half: float, log: bool = True, min_rows: int = 4
+           ) -> tuple[float, float]:
+    """Value of y at x0 from a straight line through the rows with |x - x0| <= half (in log10
+    y when `log`) and its sigma: the residual scatter of those rows (linear units)."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    ok = np.isfinite(x) & np.isfinite(y) & (np.abs(x - x0) <= half)
+    if log:
+        ok &= y > 0
+    if ok.sum() < min_rows:
+        return math.nan, math.nan
+    yy = np.log10(y[ok]) if log else y[ok]
+    coef = np.polyfit(x[ok] - x0, yy, 1)
+    res = yy - np.polyval(coef, x[ok] - x0)
+    sd = float(np.sqrt(np.sum(res ** 2) / (ok.sum() - 2)))
+    if log:
+        return 10 ** coef[1], 10 ** coef[1] * LN10 * sd
+    return float(coef[1]), sd
+
+
+def _table1(d: RunData) -> pd.DataFrame:
+    t = d.table1
+    if t is None or "mu" not in t or not len(t):
+        raise Missing("analysis/table1.csv is missing")
+    return t.sort_values("mu").reset_index(drop=True)
+
+
+def _pick(tables: Mapping, mu: float):
+    for m, v in tables.items():
+        if math.isclose(m, mu, rel_tol=1e-9, abs_tol=1e-15):
+            return v
+    return None
+
+
+def _pz_sigma(d: RunData, mus, column: str) -> np.ndarray:
+    """Scatter of a loading branch's `column` about a straight line in p over p_z +- 20 %."""
+    out = []
+    for mu in mus:
+        s = _pick(d.load_series, mu)
+        if s is None or "p" not in s or column not in s:
+            out.append(math.nan)
+            continue
+        out.append(_local(_col(s, "p", "series"), _col(s, column, "series"), d.p_z,
+                          0.2 * d.p_z, log=False)[1])
+    return np.asarray(out, dtype=float)
+
+
+def _phi_marks(d: RunData) -> tuple[float, float]:
+    """phi above jamming for every mu (largest phi_j + 0.03) and below it (smallest - 0.03)."""
+    pj = _col(_table1(d), "phi_j", "table1.csv")
+    pj = pj[np.isfinite(pj)]
+    if not pj.size:
+        raise Missing("table1.csv has no finite phi_j")
+    return float(pj.max() + 0.03), float(pj.min() - 0.03)
+
+
+def _load_at_phi(d: RunData, column: str, phi0: float, half: float = 0.005,
+                 source: str = "series", network: str | None = None, dim: int | None = None
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(mu, value, sigma) of a loading-branch quantity at phi0 (:func:`_local`, log10)."""
+    tables = d.load_series if source == "series" else d.load_measures
+    if not tables:
+        raise Missing(f"no loading {source} table")
+    mus, vals, sigs = [], [], []
+    for mu, df in sorted(tables.items()):
+        if network is not None:
+            if not {"network", "dim"} <= set(df.columns):
+                raise Missing("loading measures have no network/dim columns")
+            df = df[(df["network"] == network) & (df["dim"] == dim)]
+        col = column if column in df else "total_persistence"
+        v, s = _local(_col(df, "phi", source), _col(df, col, source), phi0, half)
+        mus.append(mu)
+        vals.append(v)
+        sigs.append(s)
+    vals = np.asarray(vals, dtype=float)
+    if np.isfinite(vals).sum() < len(vals) and np.isfinite(vals).sum() < 3:
+        raise Unresolved(f"fewer than 4 loading rows within phi = {phi0:.3f} +- {half:g} for "
+                         f"{int((~np.isfinite(vals)).sum())} of {len(vals)} mu")
+    return np.asarray(mus), vals, np.asarray(sigs, dtype=float)
+
+
+def _window(d: RunData, quantity: str, scaled: bool = False, mu_min: float = 0.0,
+            mu_max: float = math.inf) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(mu, mean, std) of a window average for mu_min <= mu <= mu_max and mu > 0."""
+    w = d.window
+    if w is None or not {"mu", "quantity"} <= set(w.columns):
+        raise Missing("analysis/window_averages.csv is missing")
+    g = w[(w["quantity"] == quantity) & (w["mu"] > 0)]
+    g = g[(g["mu"] >= mu_min * (1 - 1e-9)) & (g["mu"] <= mu_max * (1 + 1e-9))]
+    m, s = ("scaled_mean", "scaled_std") if scaled else ("mean", "std")
+    if not len(g) or m not in g:
+        raise Missing(f"window_averages.csv has no {quantity} rows")
+    g = g.sort_values("mu")
+    return (g["mu"].to_numpy(float), _col(g, m, "window_averages.csv"),
+            _col(g, s, "window_averages.csv"))
+
+
+def _distances(d: RunData, mu: float) -> pd.DataFrame:
+    dist = d.run(mu).get("distances")
+    if dist is None or not {"network", "dim", "w2"} <= set(dist.columns):
+        raise Missing(f"distances of mu = {_mu_text(mu)} at the zoom rate are missing")
+    return dist
+
+
+def _w2_by_mu(d: RunData, network: str, dim: int, stat=np.mean
+              ) -> tuple[np.ndarray, np.ndarray]:
+    mus, vals = [], []
+    for mu, tables in d.runs_at():
+        dist = tables.get("distances")
+        if mu <= 0 or dist is None or "w2" not in dist:
+            continue
+        g = dist[(dist["network"] == network) & (dist["dim"] == dim)]["w2"].to_numpy(float)
+        g = g[np.isfinite(g)]
+        if g.size:
+            mus.append(mu)
+            vals.append(float(stat(g)))
+    if not mus:
+        raise Missing("no zoom distances at the zoom rate")
+    return np.asarray(mus), np.asarray(vals)
+
+
+# ---------------------------------------------------------------------------------------------
+# (b) what each claim computes
+# ---------------------------------------------------------------------------------------------
+
+def _at(prefix: str, v: Verdict) -> Verdict:
+    return Verdict(v.verdict, f"{prefix}{v.value}", v.why)
+
+
+def _sigma_phi_j(t: pd.DataFrame) -> np.ndarray:
+    if "phi_j_fit_spread" in t:
+        return 0.5 * pd.to_numeric(t["phi_j_fit_spread"], errors="coerce").to_numpy(float)
+    return np.full(len(t), np.nan)
+
+
+def _pz_log_sigma(d: RunData, mus, column: str, values: np.ndarray) -> np.ndarray:
+    """Linear sigma of `values` from the scatter of log10 `column` near p_z."""
+    sd = []
+    for mu in mus:
+        s = _pick(d.load_series, mu)
+        if s is None or column not in s or "p" not in s:
+            sd.append(math.nan)
+            continue
+        v, sig = _local(_col(s, "p", "series"), _col(s, column, "series"), d.p_z, 0.2 * d.p_z)
+        sd.append(sig / (v * LN10) if v > 0 else math.nan)
+    return np.asarray(values, dtype=float) * LN10 * np.asarray(sd, dtype=float)
+
+
+def _t1_phi_j(d: RunData) -> Verdict:
+    t = _table1(d)
+    return falls_with_mu(t["mu"], _col(t, "phi_j", "table1.csv"), _sigma_phi_j(t))
+
+
+def _t1_c(d: RunData) -> Verdict:
+    t = _table1(d)
+    return falls_with_mu(t["mu"], _col(t, "c_pz", "table1.csv"), _pz_sigma(d, t["mu"], "c"))
+
+
+def _t1_phi_pz(d: RunData) -> Verdict:
+    t = _table1(d)
+    return falls_with_mu(t["mu"], _col(t, "phi_pz", "table1.csv"),
+                         _pz_sigma(d, t["mu"], "phi"))
+
+
+def _t1_gap(d: RunData) -> Verdict:
+    t = _table1(d)
+    gap = _col(t, "phi_pz", "table1.csv") - _col(t, "phi_j", "table1.csv")
+    sig = np.hypot(np.nan_to_num(_sigma_phi_j(t)), np.nan_to_num(_pz_sigma(d, t["mu"], "phi")))
+    return constant_within(gap, 0.056, 0.002, sig, [f"mu {_mu_text(m)}" for m in t["mu"]])
+
+
+def _t1_ek_ep(d: RunData) -> Verdict:
+    t = _table1(d)
+    v = _col(t, "ek_ep_pz", "table1.csv")
+    return falls_with_mu(t["mu"], v, _pz_log_sigma(d, t["mu"], "ek_ep", v), log=True)
+
+
+def _t1_c6(d: RunData) -> Verdict:
+    t = _table1(d)
+    sel = t["mu"].to_numpy(float) >= 0.3 - 1e-9
+    if not sel.any():
+        raise Missing("no mu >= 0.3 in this preset")
+    mus = t["mu"][sel]
+    return constant_within(_col(t, "c_pz", "table1.csv")[sel], 6.0, 0.25,
+                           _pz_sigma(d, mus, "c"), [f"mu {_mu_text(m)}" for m in mus])
+
+
+def _f2(column: str, where: str, rises: bool) -> Callable[[RunData], Verdict]:
+    def compute(d: RunData) -> Verdict:
+        above, below = _phi_marks(d)
+        phi0 = above if where == "above" else below
+        mu, v, s = _load_at_phi(d, column, phi0)
+        criterion = rises_with_mu if rises else falls_with_mu
+        return _at(f"at phi = {phi0:.3f}: ", criterion(mu, v, s, log=True))
+    return compute
+
+
+def _tp_at(d: RunData, network: str, dim: int, phi0: float):
+    return _load_at_phi(d, "total_persistence_force", phi0, 0.01, "measures", network, dim)
+
+
+def _f3_rise(dim: int) -> Callable[[RunData], Verdict]:
+    def compute(d: RunData) -> Verdict:
+        phi0 = _phi_marks(d)[0]
+        mu, v, s = _tp_at(d, "normal", dim, phi0)
+        return _at(f"at phi = {phi0:.3f}: ", rises_with_mu(mu, v, s, log=True))
+    return compute
+
+
+def _f3_slope(dim: int) -> Callable[[RunData], Verdict]:
+    def compute(d: RunData) -> Verdict:
+        phi0 = _phi_marks(d)[0]
+        mu, v, s = _tp_at(d, "tangential", dim, phi0)
+        pos = mu > 0
+        return _at(f"at phi = {phi0:.3f}: ", slope_between(mu[pos], v[pos], 0.7, 1.3, s[pos]))
+    return compute
+
+
+def _f3_converge(d: RunData) -> Verdict:
+    phi0 = _phi_marks(d)[0]
+    tops = [float(np.nanmax(_col(m, "phi", "measures"))) for m in d.load_measures.values()]
+    if not tops:
+        raise Missing("no loading measures")
+    phi_hi = min(tops) - 0.01
+
+    def spread(v):
+        v = v[np.isfinite(v) & (v > 0)]
+        if v.size < 2:
+            raise Unresolved("fewer than 2 mu with TP0_n at both phi")
+        return float(np.log10(v.max() / v.min()))
+
+    a = spread(_tp_at(d, "normal", 0, phi0)[1])
+    b = spread(_tp_at(d, "normal", 0, phi_hi)[1])
+    return _at(f"log10 max/min over mu at phi = {phi0:.3f} / at {phi_hi:.3f}: ",
+               ratio_at_least(a, b, 2.0))
+
+
+def _counts_by_mu(d: RunData, rate: float | None = None):
+    rows = [(mu, *_counts(t)) for mu, t in d.runs_at(rate)]
+    rows = [r for r in rows if math.isfinite(r[1])]
+    if not rows:
+        raise Missing("no event tables of the zoom runs")
+    mu, ne, nu = (np.asarray(c, dtype=float) for c in zip(*rows, strict=True))
+    return mu, ne, nu
+
+
+def _f4_events(d: RunData) -> Verdict:
+    mu, ne, _ = _counts_by_mu(d)
+    v = falls_with_mu(mu, ne, np.sqrt(np.maximum(ne, 1.0)))
+    counts = ", ".join(f"{_mu_text(m)}: {n:g}" for m, n in zip(mu, ne, strict=True))
+    return _at(f"events ({counts}); ", v)
+
+
+def _f4_mu1(d: RunData) -> Verdict:
+    n = _counts(d.run(1.0))[0]
+    if not math.isfinite(n):
+        raise Missing("no event table for mu = 1")
+    return count_between(n, 1, 2)
+
+
+def _baselines(d: RunData, column: str, log: bool = True, positive: bool = False):
+    rows = [(mu, *_baseline(t, column, log)) for mu, t in d.runs_at()
+            if (mu > 0 or not positive) and t.get("series") is not None]
+    if not rows:
+        raise Missing("no zoom series at the zoom rate")
+    mu, v, s = (np.asarray(c, dtype=float) for c in zip(*rows, strict=True))
+    if not np.isfinite(v).any():
+        raise Unresolved("no zoom run has 20 quiet rows for a base-line")
+    return mu, v, s
+
+
+def _f4_baseline(d: RunData) -> Verdict:
+    return falls_with_mu(*_baselines(d, "ek_ep"), log=True)
+
+
+def _f4_ek_ea(d: RunData) -> Verdict:
+    scale = (d.n / PAPER_N) ** (2.0 / 3.0) if d.n else math.nan
+    parts, labels = [], []
+    for mu, target in ((0.0, 0.034), (1.0, 0.029)):
+        t = d.run(mu)
+        if t.get("series") is not None:
+            b, s = _baseline(t, "ek_ea")
+            parts.append(within_factor(b * scale, target, 1.5, s * scale))
+            labels.append(f"mu {_mu_text(mu)}: ")
+    if not parts:
+        raise Missing("no zoom run for mu = 0 or mu = 1")
+    return _at(f"x (N/4096)^(2/3) = x{scale:.3g}: ", combine(parts, labels))
+
+
+def _f4_undershoots(d: RunData) -> Verdict:
+    mu, ne, nu = _counts_by_mu(d)
+    return undershoots_by_mu(mu, nu, ne)
+
+
+def _f4_jumps(d: RunData) -> Verdict:
+    jumps = [_events(t)["jump"].to_numpy(float) for _, t in d.runs_at()
+             if "jump" in _events(t)]
+    jumps = np.concatenate(jumps) if jumps else np.array([])
+    jumps = jumps[np.isfinite(jumps)]
+    if not jumps.size:
+        raise Unresolved("no event at the zoom rate")
+    return _at(f"median over {jumps.size} events: ", ratio_at_least(float(np.median(jumps)),
+                                                                  1.0, 100.0))
+
+
+def _f5_lost(d: RunData) -> Verdict:
+    ep = d.event_particles
+    if ep is not None and len(ep) and {"contacts_gained", "contacts_lost"} <= set(ep.columns):
+        gained, lost = float(ep["contacts_gained"].iloc[0]), float(ep["contacts_lost"].iloc[0])
+        return _at("lost / gained across the largest event: ", ratio_at_least(lost, gained, 3))
+    frames = d.run(0.1).get("frames")
+    if frames is None or not {"gained", "lost"} <= set(frames.columns):
+        raise Missing("event_particles.csv and the mu = 0.1 frames are missing")
+    if ep is not None and not len(ep) or not len(frames) or frames["lost"].max() <= 0:
+        raise Unresolved("no event in the mu = 0.1 window")
+    k = int(frames["lost"].to_numpy(float).argmax())
+    return _at("lost / gained at the frame pair losing most: ",
+               ratio_at_least(float(frames["lost"].iloc[k]), float(frames["gained"].iloc[k]), 3))
+
+
+def _f5_quiet_gain(d: RunData) -> Verdict:
+    t = d.run(0.1)
+    frames = t.get("frames")
+    if frames is None or not {"gained", "lost", "strain"} <= set(frames.columns):
+        raise Missing("frames of mu = 0.1 at the zoom rate are missing")
+    strain = _col(frames, "strain", "frames")
+    quiet = np.ones(len(frames), dtype=bool)
+    quiet[0] = False  # the first frame has no predecessor
+    ev = t.get("events")
+    if ev is not None and len(ev) and {"strain_start", "strain_end"} <= set(ev.columns):
+        for a, b in zip(ev["strain_start"], ev["strain_end"], strict=True):
+            quiet &= ~((strain >= a) & (strain <= b))
+    net = _col(frames, "gained", "frames") - _col(frames, "lost", "frames")
+    return _at("net contacts gained per quiet frame: ", positive_mean(net[quiet]))
+
+
+def _rates01(d: RunData) -> list[float]:
+    rates = d.rates(0.1)
+    if len(rates) < 2:
+        raise Unresolved(f"mu = 0.1 is compressed at {len(rates)} rate(s); a rate dependence "
+                         "needs 2")
+    return rates
+
+
+def _f6_baseline(d: RunData) -> Verdict:
+    rates = _rates01(d)
+    b = np.array([_baseline(d.run(0.1, r), "ek_ep") for r in rates])
+    text = ", ".join(f"{r:g}: {_g(v)}" for r, v in zip(rates, b[:, 0], strict=True))
+    return _at(f"base-lines ({text}); ", power_law_slope(rates, b[:, 0], 2.0, 0.3, b[:, 1]))
+
+
+def _f6_decay(d: RunData) -> Verdict:
+    rates = _rates01(d)
+    rows = []
+    for r in rates:
+        tr = np.asarray(_decay_times(d.run(0.1, r)), dtype=float)
+        if tr.size:
+            sd = float(np.std(np.log10(tr), ddof=1) / math.sqrt(tr.size)) if tr.size > 1 \
+                else math.nan
+            rows.append((r, float(np.median(tr)), sd))
+    if len(rows) < 2:
+        raise Unresolved(f"decay times (>= 3 rows above 2x the base-line after an event) at "
+                         f"{len(rows)} of {len(rates)} rates")
+    r, tr, sd = (np.asarray(c, dtype=float) for c in zip(*rows, strict=True))
+    if np.isfinite(sd).any():
+        sd = np.where(np.isfinite(sd), sd, np.nanmedian(sd))
+    text = ", ".join(f"{x:g}: {_g(y)}" for x, y in zip(r, tr, strict=True))
+    return _at(f"t_r ({text}); ", power_law_slope(r, tr, 0.0, 0.3, tr * LN10 * sd))
+
+
+def _f6_undershoots(d: RunData) -> Verdict:
+    rates = _rates01(d)
+    counts = np.array([_counts(d.run(0.1, r)) for r in rates], dtype=float)
+    return undershoots_at_slow_rates(rates, counts[:, 1], counts[:, 0])
+
+
+def _f7_small(d: RunData) -> Verdict:
+    mu, v, s = _baselines(d, "p_slide", log=False, positive=True)
+    k = int(np.argmin(mu))
+    return _at(f"mu = {_mu_text(mu[k])}: ", constant_within([v[k]], 1.0, 0.2, [s[k]]))
+
+
+def _f7_mu1(d: RunData) -> Verdict:
+    t = d.run(1.0)
+    if t.get("series") is None:
+        raise Missing("no zoom series for mu = 1")
+    v, s = _baseline(t, "p_slide", log=False)
+    return within_factor(v, 0.01, 3.0, s)
+
+
+def _f7_falls(d: RunData) -> Verdict:
+    return falls_with_mu(*_baselines(d, "p_slide", log=False, positive=True), log=True)
+
+
+def _f7_drops(d: RunData) -> Verdict:
+    runs = []
+    for mu in (1e-4, 0.1, 1.0):
+        t = d.run(mu)
+        s = t.get("series")
+        if s is None or "p_slide" not in s:
+            continue
+        ev = _events(t)
+        runs.append((_col(s, "p_slide", "series"), ev["start"].to_numpy(float).astype(int),
+                     ev["end"].to_numpy(float).astype(int), _quiet(len(s), t.get("events"))))
+    if not runs:
+        raise Missing("no zoom series with p_slide for mu = 1e-4, 0.1, 1")
+    return drops_during_events(runs)
+
+
+def _f8_collapse(d: RunData) -> Verdict:
+    return combine([collapses(_w2_by_mu(d, "normal", k)[1], 2.0) for k in (0, 1)],
+                   ["beta0: ", "beta1: "])
+
+
+def _f8_small_mu(d: RunData) -> Verdict:
+    parts = []
+    for k in (0, 1):
+        mu, v = _w2_by_mu(d, "tangential", k)
+        if mu.size < 2:
+            raise Unresolved("fewer than 2 mu > 0 with distances")
+        parts.append(_at(f"mu {_mu_text(mu[0])} / {_mu_text(mu[-1])}: ",
+                         ratio_at_least(v[0], v[-1], 10.0)))
+    return combine(parts, ["beta0 ", "beta1 "])
+
+
+def _f8_large_mu(d: RunData) -> Verdict:
+    parts = []
+    for k in (0, 1):
+        mn, vn = _w2_by_mu(d, "normal", k)
+        mt, vt = _w2_by_mu(d, "tangential", k)
+        top = min(mn.max(), mt.max())
+        if top < 0.5:
+            raise Missing(f"no zoom distances for a large mu (>= 0.5; largest: {top:g})")
+        parts.append(_at(f"mu {_mu_text(top)} normal / tangential: ",
+                         ratio_at_least(vn[np.isclose(mn, top)][0], vt[np.isclose(mt, top)][0],
+                                        2.0)))
+    return combine(parts, ["beta0 ", "beta1 "])
+
+
+def _f8_bottleneck(d: RunData) -> Verdict:
+    ratios = []
+    for _, t in d.runs_at():
+        dist = t.get("distances")
+        if dist is None or not {"w2", "bottleneck"} <= set(dist.columns):
+            continue
+        w, b = dist["w2"].to_numpy(float), dist["bottleneck"].to_numpy(float)
+        ok = np.isfinite(w) & np.isfinite(b) & (b > 0)
+        ratios.append(w[ok] / b[ok])
+    ratios = np.concatenate(ratios) if ratios else np.array([])
+    if not ratios.size:
+        raise Missing("no zoom distances with a bottleneck column")
+    return _at(f"median W2/bottleneck over {ratios.size} frame pairs: ",
+               ratio_at_least(float(np.median(ratios)), 1.0, 100.0))
+
+
+def _pairs(d: RunData, mu: float):
+    t = d.run(mu)
+    dist, frames = _distances(d, mu), t.get("frames")
+    if frames is None or not {"frame", "strain"} <= set(frames.columns):
+        raise Missing(f"frames of mu = {_mu_text(mu)} at the zoom rate are missing")
+    g = dist[(dist["network"] == "tangential") & (dist["dim"] == 0)]
+    strain = dict(zip(frames["frame"].astype(int), frames["strain"].astype(float), strict=True))
+    a = np.array([strain.get(int(f), np.nan) for f in g["frame_a"]])
+    b = np.array([strain.get(int(f), np.nan) for f in g["frame_b"]])
+    ev = _events(t)
+    es = ev["strain_start"].to_numpy(float) if "strain_start" in ev else np.array([])
+    ee = ev["strain_end"].to_numpy(float) if "strain_end" in ev else np.array([])
+    return a, b, g["w2"].to_numpy(float), es, ee
+
+
+def _f9_peaks(d: RunData) -> Verdict:
+    runs = [_pairs(d, mu) for mu in (1e-4, 0.1) if d.run(mu)]
+    if not runs:
+        raise Missing("no zoom runs for mu = 1e-4 or 0.1")
+    return peaks_coincide(runs)
+
+
+def _f9_ratio(d: RunData) -> Verdict:
+    med = []
+    for mu in (1e-4, 0.1):
+        g = _distances(d, mu)
+        w = g[(g["network"] == "tangential") & (g["dim"] == 0)]["w2"].to_numpy(float)
+        med.append(float(np.nanmedian(w)) if np.isfinite(w).any() else math.nan)
+    return _at("median W2b0_t mu 1e-4 / mu 0.1: ", ratio_at_least(med[0], med[1], 10.0))
+
+
+def _win(criterion: Callable, quantity: str, scaled: bool = False, mu_min: float = 0.0,
+         mu_max: float = math.inf, **kw) -> Callable[[RunData], Verdict]:
+    def compute(d: RunData) -> Verdict:
+        mu, m, s = _window(d, quantity, scaled, mu_min, mu_max)
+        return criterion(mu, m, s, **kw)
+    return compute
+
+
+def _slope_mu(lo: float, hi: float):
+    def criterion(mu, m, s):
+        return slope_between(mu, m, lo, hi, s)
+    return criterion
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One checkable statement of the paper. `figures`: the artefacts showing it (fig02 ...,
+    table1); `function`: the criterion function; `needs`: keys of :func:`cost_notes` naming
+    what the paper had that a run may lack (quoted in `why` unless the claim holds)."""
+
+    id: str
+    section: str
+    figures: tuple[str, ...]
+    statement: str
+    quantity: str
+    function: str
+    criterion: str
+    paper: str
+    compute: Callable[[RunData], Verdict]
+    needs: tuple[str, ...] = ("zoom_rate", "size")
+
+
+FALL = ("slope of a fit against log10 μ below 0 beyond 2σ (μ = 0 a decade below the smallest "
+        "μ), and no step between neighbouring μ rising beyond 2σ")
+RISE = FALL.replace("below 0", "above 0").replace("rising", "falling")
+CONST = "every value within 2 of its own σ of the weighted mean (the paper's error bars)"
+LOAD = ("loading_rate", "size")
+WIN_SIGMA = "σ = standard deviation of the frames of the window"
+PHI_A = "φ = largest φ_j + 0.03 (every μ jammed)"
+PHI_B = "φ = smallest φ_j − 0.03 (every μ unjammed)"
+LOCAL = "value and σ from a straight line through log10 of the branch within ±0.005 of φ"
+
+_TABLE1 = [
+    Claim("T1a", "3.1", ("table1", "fig02"), "The jamming fraction φ_j falls as μ grows.",
+          "φ_j per μ (power-law fit of p(φ), table1.csv); σ = half the spread of the fits "
+          "over their lower ends", "falls_with_mu", FALL,
+          "0.652 (μ = 0) … 0.582 (μ = 1)", _t1_phi_j, LOAD),
+    Claim("T1b", "3.1", ("table1", "fig02"), "The coordination number C(p_z) falls as μ grows.",
+          "C at p_z per μ; σ = scatter of C about a line in p over p_z ± 20 %", "falls_with_mu",
+          FALL, "7.72 (μ = 0) … 5.90 (μ = 1)", _t1_c, LOAD),
+    Claim("T1c", "3.1, 4.1", ("table1",),
+          "The distance to jamming at p_z is the same for every μ: φ(p_z) − φ_j ≈ 0.056 ± 0.002.",
+          "φ(p_z) − φ_j per μ; σ from the φ_j fits and the scatter of φ near p_z",
+          "constant_within", "every value ± 2σ inside 0.056 ± 0.002 (one straddling the band: "
+          "not resolved)", "0.056 ± 0.002", _t1_gap, LOAD),
+    Claim("T1d", "3.1", ("table1",), "The volume fraction at p_z falls as μ grows.",
+          "φ(p_z) per μ; σ = scatter of φ about a line in p over p_z ± 20 %", "falls_with_mu",
+          FALL, "0.707 (μ = 0) … 0.638 (μ = 1)", _t1_phi_pz, LOAD),
+    Claim("T1e", "3.1", ("table1", "fig02"), "E_k/E_p at p_z falls as μ grows.",
+          "E_k/E_p at p_z per μ (log10); σ = scatter of log10 E_k/E_p near p_z",
+          "falls_with_mu", FALL, "77e-10 (μ = 0) … 0.3e-10 (μ = 1)", _t1_ek_ep, LOAD),
+    Claim("T1f", "5", ("table1", "fig10"), "For μ ≳ 0.3 the coordination number at p_z is C ≈ 6 "
+          "(hence C_1 = 6).", "C(p_z) for μ ≥ 0.3; σ as T1b", "constant_within",
+          "every value ± 2σ inside 6 ± 0.25", "6.14, 5.91, 5.90", _t1_c6, LOAD),
+]
+
+_LOADING = [
+    Claim("F2a", "3.1", ("fig02",), "At a given φ above jamming the pressure rises with μ.",
+          f"p per μ at {PHI_A}; {LOCAL}", "rises_with_mu", RISE, "", _f2("p", "above", True),
+          LOAD),
+    Claim("F2b", "3.1", ("fig02",), "At a given φ above jamming E_k/E_p is smaller for larger "
+          "μ.", f"E_k/E_p per μ at {PHI_A}; {LOCAL}", "falls_with_mu", FALL, "",
+          _f2("ek_ep", "above", False), LOAD),
+    Claim("F2c", "3.1", ("fig02",), "Below jamming (collisional regime) E_k/E_p falls "
+          "systematically with μ.", f"E_k/E_p per μ at {PHI_B}; {LOCAL}", "falls_with_mu", FALL,
+          "", _f2("ek_ep", "below", False), LOAD),
+    Claim("F2d", "3.1", ("fig02",), "Below jamming the pressure rises with μ.",
+          f"p per μ at {PHI_B}; {LOCAL}", "rises_with_mu", RISE, "",
+          _f2("p", "below", True), LOAD),
+    Claim("F3a", "3.2", ("fig03",), "TP0 of the normal forces behaves like the pressure: at "
+          "fixed φ it rises with μ.", f"TP0_n (force units) per μ at {PHI_A}; value and σ from "
+          "a line through log10 TP within ±0.01 of φ (loading frames)", "rises_with_mu", RISE,
+          "", _f3_rise(0), LOAD + ("frames",)),
+    Claim("F3b", "3.2", ("fig03",), "The tangential TP0 scales with μ (tangential forces are "
+          "proportional to μ).", f"TP0_t (force units) per μ > 0 at {PHI_A}, as F3a",
+          "slope_between", "log-log slope of TP0_t against μ with its 2σ interval inside "
+          "[0.7, 1.3]", "∝ μ", _f3_slope(0), LOAD + ("frames",)),
+    Claim("F3c", "3.2", ("fig03",), "TP0 of the normal forces converges for different μ at "
+          "large φ.", "log10(max/min over μ) of TP0_n at φ_A (as F3a) and 0.01 below the "
+          "densest common frame", "ratio_at_least", "the spread over μ at φ_A at least twice "
+          "the spread at large φ", "", _f3_converge, LOAD + ("frames",)),
+    Claim("F13a", "App. A", ("fig13",), "TP1 of the normal forces behaves like TP0: at fixed φ "
+          "it rises with μ.", f"TP1_n per μ at {PHI_A}, as F3a", "rises_with_mu", RISE, "",
+          _f3_rise(1), LOAD + ("frames",)),
+    Claim("F13b", "App. A", ("fig13",), "The tangential TP1 reflects the Coulomb scaling of the "
+          "tangential forces with μ.", f"TP1_t per μ > 0 at {PHI_A}, as F3a", "slope_between",
+          "log-log slope against μ with its 2σ interval inside [0.7, 1.3]", "∝ μ",
+          _f3_slope(1), LOAD + ("frames",)),
+]
+
+_EVENTS = [
+    Claim("F4a", "4.2", ("fig04",), "The number of events in the window falls as μ grows.",
+          "events per μ at the zoom rate (event tables); σ = √max(n, 1)", "falls_with_mu", FALL,
+          "", _f4_events),
+    Claim("F4b", "4.2", ("fig04",), "For μ = 1 there is only one event in the window.",
+          "events for μ = 1 at the zoom rate", "count_between", "1 to 2 events", "1",
+          _f4_mu1),
+    Claim("F4c", "4.2", ("fig04",), "The base-line of E_k/E_p falls as μ grows.",
+          "median E_k/E_p of the quiet rows per μ; σ = spread of 8 block medians / √8",
+          "falls_with_mu", FALL, "", _f4_baseline),
+    Claim("F4d", "2.1.4, 4.2", ("fig04",), "The base-line E_k/E_a is small: about 0.034 for "
+          "μ = 0 and 0.029 for μ = 1 (N = 4096).", "median E_k/E_a of the quiet rows for μ = 0 "
+          "and 1 × (N/4096)^(2/3) (E_a ∝ L², E_k/E_a ∝ N^(-2/3)); σ as F4c", "within_factor",
+          "each value ± 2σ within a factor 1.5 of the paper's", "0.034 (μ = 0), 0.029 (μ = 1)",
+          _f4_ek_ea),
+    Claim("F4e", "4.2, 4.3", ("fig04", "fig06"), "Events are followed by undershoots below the "
+          "base-line for 0 < μ ≲ 0.3, not for μ = 0 and not for μ ≳ 0.3.",
+          "events with an undershoot per μ at the zoom rate (event tables)",
+          "undershoots_by_mu", "at least one undershoot for 0 < μ < 0.3 and none for μ = 0 or "
+          "μ > 0.3 (no undershoot anywhere: not resolved)", "", _f4_undershoots,
+          ("zoom_rate", "slow_rates")),
+    Claim("F4f", "4.2", ("fig04", "fig06"), "During events E_k/E_p rises by orders of "
+          "magnitude over its base-line.", "median peak/base-line of the events at the zoom "
+          "rate", "ratio_at_least", "median jump ≥ 100", "orders of magnitude", _f4_jumps),
+    Claim("F5a", "4.2", ("fig05",), "An event loses many more contacts than it gains.",
+          "contacts lost and gained from before to after the largest μ = 0.1 event "
+          "(event_particles.csv)", "ratio_at_least", "lost ≥ 3 × gained",
+          "≈ 150 lost, ≈ 25 gained", _f5_lost),
+    Claim("F5b", "4.2", ("fig05",), "During the smooth parts of loading contacts are slowly "
+          "formed.", "gained − lost per frame outside every episode, μ = 0.1",
+          "positive_mean", "mean net gain above 0 beyond 2 standard errors", "", _f5_quiet_gain),
+    Claim("F6a", "4.2", ("fig06",), "Along the base-line E_k/E_p ∝ (strain rate)².",
+          "base-line E_k/E_p of μ = 0.1 per zoom rate; σ as F4c", "power_law_slope",
+          "log-log slope against the rate with its 2σ interval inside 2 ± 0.3", "slope 2",
+          _f6_baseline, ("slow_rates", "size")),
+    Claim("F6b", "4.2", ("fig06",), "The decay after an event is exponential in time with a "
+          "relaxation time t_r independent of the strain rate.",
+          "median t_r of μ = 0.1 per rate (fit of ln E_k/E_p against t from the peak to 2× the "
+          "base-line); σ = event-to-event spread / √n", "power_law_slope",
+          "log-log slope of t_r against the rate with its 2σ interval inside 0 ± 0.3 "
+          "(a strain-set decay gives −1)", "t_r independent of rate", _f6_decay,
+          ("slow_rates", "size")),
+    Claim("F6c", "4.3", ("fig06",), "Undershoots appear only for slow enough compression.",
+          "events with an undershoot over events of μ = 0.1 per rate",
+          "undershoots_at_slow_rates", "a larger share at the slowest rate than at the fastest "
+          "(none at any rate: not resolved)", "seen at the two slowest of four rates",
+          _f6_undershoots, ("slow_rates", "size")),
+    Claim("F7a", "4.3", ("fig07",), "For small μ nearly every contact slides: P_slide ≃ 1.",
+          "median P_slide of the quiet rows for the smallest μ > 0; σ as F4c",
+          "constant_within", "value ± 2σ inside 1 ± 0.2", "≃ 1 (μ = 1e-4)", _f7_small),
+    Claim("F7b", "4.3", ("fig07",), "For μ = 1 few contacts slide: P_slide ≃ 0.01.",
+          "median P_slide of the quiet rows for μ = 1; σ as F4c", "within_factor",
+          "value ± 2σ within a factor 3 of 0.01", "≃ 0.01", _f7_mu1),
+    Claim("F7c", "4.3", ("fig07",), "The sliding level P_slide is strongly μ-dependent: it falls "
+          "as μ grows.", "median P_slide of the quiet rows per μ > 0 (log10); σ as F4c",
+          "falls_with_mu", FALL, "1 … 0.01", _f7_falls),
+    Claim("F7d", "4.3", ("fig07",), "During each event P_slide drops considerably.",
+          "minimum P_slide within each event against the mean of the 20 quiet rows before it, "
+          "μ = 1e-4, 0.1, 1", "drops_during_events", "drop > 2× the row-to-row noise and "
+          "≥ 10 % of the level, for at least 2/3 of the events", "", _f7_drops),
+]
+
+_DISTANCES = [
+    Claim("F8a", "4.4", ("fig08",), "With the force scaling, W2 of the normal-force networks "
+          "essentially collapses over μ.", "mean W2β0_n and W2β1_n per μ > 0 at the zoom rate "
+          "(distance tables)", "collapses", "largest/smallest over μ ≤ 2, β0 and β1", "",
+          _f8_collapse),
+    Claim("F8b", "4.4", ("fig08",), "W2 of the tangential networks is much larger for small μ.",
+          "mean W2β0_t and W2β1_t of the smallest over the largest μ > 0", "ratio_at_least",
+          "ratio ≥ 10, β0 and β1", "", _f8_small_mu),
+    Claim("F8c", "4.4", ("fig08",), "For large μ, W2 of the tangential networks is much "
+          "smaller than that of the normal ones.", "mean W2 normal over tangential at the "
+          "largest μ, β0 and β1", "ratio_at_least", "ratio ≥ 2, β0 and β1", "", _f8_large_mu),
+    Claim("F8d", "4.4", ("fig08",), "The bottleneck distance is 2–3 orders of magnitude smaller "
+          "than W2.", "median W2/bottleneck over all frame pairs at the zoom rate",
+          "ratio_at_least", "median ratio ≥ 100", "10² – 10³", _f8_bottleneck),
+    Claim("F9a", "4.4", ("fig09",), "Events in E_k/E_p are captured by peaks of W2β0_t.",
+          "largest W2β0_t among the frame pairs overlapping each event (μ = 1e-4, 0.1) against "
+          "the 90 % quantile of the pairs outside events", "peaks_coincide",
+          "at least 2/3 of the events above the quantile", "", _f9_peaks),
+    Claim("F9b", "4.4", ("fig09",), "W2β0_t for μ = 1e-4 is orders of magnitude larger than "
+          "for μ = 0.1.", "median W2β0_t of μ = 1e-4 over that of μ = 0.1", "ratio_at_least",
+          "ratio ≥ 10", "orders of magnitude", _f9_ratio),
+]
+
+_W = "window average (window_averages.csv) per μ > 0"
+_WS = "window average divided by C/C1 (force per particle) per μ > 0"
+_WINDOW = [
+    Claim("F10a", "5", ("fig10",), "The normal force F_n increases with μ up to μ ≈ 0.3 and is "
+          "constant for larger μ.", f"F_n, {_W}; {WIN_SIGMA}", "rises_then_flat",
+          f"μ ≤ 0.3: {RISE}; μ ≥ 0.3: {CONST}", "", _win(rises_then_flat, "F_n", log=True)),
+    Claim("F10b", "5", ("fig10",), "The scaled normal force F_n C/C1 stays essentially "
+          "constant.", f"F_n C/C1 per μ > 0; {WIN_SIGMA}", "constant_with_mu", CONST, "C1 = 6",
+          _win(constant_with_mu, "F_n", scaled=True)),
+    Claim("F10c", "5", ("fig10",), "For larger μ, F_t/μ decreases approximately as 1/μ.",
+          f"F_t/μ, {_W}, μ ≥ 0.1; {WIN_SIGMA}", "slope_between",
+          "log-log slope against μ with its 2σ interval inside [−1.3, −0.7]", "∝ 1/μ",
+          _win(_slope_mu(-1.3, -0.7), "F_t/mu", mu_min=0.1)),
+    Claim("F10d", "5", ("fig10",), "The same 1/μ decrease holds for F_t C/C1.",
+          f"F_t/μ × C/C1, μ ≥ 0.1; {WIN_SIGMA}", "slope_between",
+          "log-log slope with its 2σ interval inside [−1.3, −0.7]", "∝ 1/μ",
+          _win(_slope_mu(-1.3, -0.7), "F_t/mu", scaled=True, mu_min=0.1)),
+    Claim("F10e", "5", ("fig10",), "For the smallest μ, F_t/μ decreases more slowly than 1/μ "
+          "(many sliding contacts).", f"F_t/μ, {_W}, μ ≤ 0.01; {WIN_SIGMA}", "slope_between",
+          "log-log slope with its 2σ interval inside [−0.7, 0]", "slower than 1/μ",
+          _win(_slope_mu(-0.7, 0.0), "F_t/mu", mu_max=0.01)),
+    Claim("F11a", "5", ("fig11",), "The normal-force networks change less from frame to frame "
+          "as μ grows (W2β0_n).", f"W2β0_n, {_WS}; {WIN_SIGMA}", "falls_with_mu", FALL, "",
+          _win(falls_with_mu, "W2b0_n", scaled=True, log=True)),
+    Claim("F11b", "5", ("fig11",), "Likewise for the loops (W2β1_n).",
+          f"W2β1_n, {_WS}; {WIN_SIGMA}", "falls_with_mu", FALL, "",
+          _win(falls_with_mu, "W2b1_n", scaled=True, log=True)),
+    Claim("F12a", "5", ("fig12",), "The tangential networks change much more for small μ "
+          "(W2β0_t falls with μ).", f"W2β0_t, {_WS}; {WIN_SIGMA}", "falls_with_mu", FALL, "",
+          _win(falls_with_mu, "W2b0_t", scaled=True, log=True)),
+    Claim("F12b", "5", ("fig12",), "Likewise for the loops (W2β1_t).",
+          f"W2β1_t, {_WS}; {WIN_SIGMA}", "falls_with_mu", FALL, "",
+          _win(falls_with_mu, "W2b1_t", scaled=True, log=True)),
+    Claim("F14a", "App. B", ("fig14",), "TP0_n (normalised by F_n) decreases with μ for "
+          "μ ≲ 0.3 and is constant above.", f"TP0_n per particle, {_W}; {WIN_SIGMA}",
+          "falls_then_flat", f"μ ≤ 0.3: {FALL}; μ ≥ 0.3: {CONST}", "",
+          _win(falls_then_flat, "TP0_n", log=True)),
+    Claim("F14b", "App. B", ("fig14",), "TP1_n (normalised by F_n) decreases with μ for "
+          "μ ≲ 0.3 and is constant above.", f"TP1_n per particle, {_W}; {WIN_SIGMA}",
+          "falls_then_flat", f"μ ≤ 0.3: {FALL}; μ ≥ 0.3: {CONST}", "",
+          _win(falls_then_flat, "TP1_n", log=True)),
+    Claim("F14c", "App. B", ("fig14",), "Scaled by C/C1, TP0_n is constant within the error "
+          "bars.", f"TP0_n, {_WS}; {WIN_SIGMA}", "constant_with_mu", CONST, "",
+          _win(constant_with_mu, "TP0_n", scaled=True)),
+    Claim("F14d", "App. B", ("fig14",), "Scaled by C/C1, TP1_n is constant within the error "
+          "bars.", f"TP1_n, {_WS}; {WIN_SIGMA}", "constant_with_mu", CONST, "",
+          _win(constant_with_mu, "TP1_n", scaled=True)),
+    Claim("F15a", "App. B", ("fig15",), "TP0_t decreases continuously as μ grows.",
+          f"TP0_t, {_WS}; {WIN_SIGMA}", "falls_with_mu", FALL, "",
+          _win(falls_with_mu, "TP0_t", scaled=True, log=True)),
+    Claim("F15b", "App. B", ("fig15",), "TP1_t decreases continuously as μ grows.",
+          f"TP1_t, {_WS}; {WIN_SIGMA}", "falls_with_mu", FALL, "",
+          _win(falls_with_mu, "TP1_t", scaled=True, log=True)),
+    Claim("F16a", "App. C", ("fig16",), "The number of components of the normal network N_G0_n "
+          "is essentially constant.", f"N_G0_n per particle, {_W}; {WIN_SIGMA}",
+          "constant_with_mu", CONST, "", _win(constant_with_mu, "NG0_n")),
+    Claim("F16b", "App. C", ("fig16",), "The number of loops N_G1_n decreases with μ for "
+          "μ ≲ 0.3.", f"N_G1_n per particle, {_W}, μ ≤ 0.3; {WIN_SIGMA}", "falls_with_mu", FALL,
+          "", _win(falls_with_mu, "NG1_n", mu_max=0.3, log=True)),
+    Claim("F16c", "App. C", ("fig16",), "The number of components of the tangential network "
+          "N_G0_t increases with μ.", f"N_G0_t per particle, {_W}; {WIN_SIGMA}",
+          "rises_with_mu", RISE, "", _win(rises_with_mu, "NG0_t", log=True)),
+    Claim("F16d", "App. C", ("fig16",), "The tangential loops N_G1_t behave as the normal ones: "
+          "decreasing for μ ≲ 0.3.", f"N_G1_t per particle, {_W}, μ ≤ 0.3; {WIN_SIGMA}",
+          "falls_with_mu", FALL, "", _win(falls_with_mu, "NG1_t", mu_max=0.3, log=True)),
+    Claim("F17a", "App. C", ("fig17",), "Lifespans of the normal-force components are "
+          "essentially μ-independent.", f"L0_n, {_WS}; {WIN_SIGMA}", "constant_with_mu", CONST,
+          "", _win(constant_with_mu, "L0_n", scaled=True)),
+    Claim("F17b", "App. C", ("fig17",), "Lifespans of the normal-force loops grow for μ ≲ 0.3.",
+          f"L1_n, {_WS}, μ ≤ 0.3; {WIN_SIGMA}", "rises_with_mu", RISE, "",
+          _win(rises_with_mu, "L1_n", scaled=True, mu_max=0.3, log=True)),
+    Claim("F18a", "App. C", ("fig18",), "Lifespans of the tangential components decrease as μ "
+          "grows.", f"L0_t, {_WS}; {WIN_SIGMA}", "falls_with_mu", FALL, "",
+          _win(falls_with_mu, "L0_t", scaled=True, log=True)),
+    Claim("F18b", "App. C", ("fig18",), "Lifespans of the tangential loops decrease as μ grows.",
+          f"L1_t, {_WS}; {WIN_SIGMA}", "falls_with_mu", FALL, "",
+          _win(falls_with_mu, "L1_t", scaled=True, log=True)),
+]
+
+CLAIMS: list[Claim] = [*_TABLE1, *_LOADING, *_EVENTS, *_DISTANCES, *_WINDOW]
+
+
+# ---------------------------------------------------------------------------------------------
+# (c) the table, its Markdown and the report captions
+# ---------------------------------------------------------------------------------------------
+
+def figure_text(figures: Sequence[str]) -> str:
+    """('fig03', 'fig13') -> 'Figs 3, 13'; ('table1', 'fig02') -> 'Table 1, Fig. 2'."""
+    tables = [f"Table {f[5:]}" for f in figures if f.startswith("table")]
+    figs = [str(int(f[3:])) for f in figures if f.startswith("fig")]
+    parts = tables + ([f"Fig{'s' if len(figs) > 1 else '.'} {', '.join(figs)}"] if figs else [])
+    return ", ".join(parts)
+
+
+def evaluate(claim: Claim, data: RunData) -> tuple[Verdict, bool]:
+    """The claim's verdict on `data`, never raising; the flag says whether the run's rate and
+    size notes explain a verdict other than `holds` (not for an absent input)."""
+    try:
+        return claim.compute(data), True
+    except Missing as err:
+        return Verdict(UNRESOLVED, "no data", f"{err} (written by the analysis rules)"), False
+    except Unresolved as err:
+        return Verdict(UNRESOLVED, "too few data", str(err)), True
+    except (KeyError, ValueError, IndexError, TypeError, ZeroDivisionError, AttributeError,
+            np.linalg.LinAlgError) as err:
+        return Verdict(UNRESOLVED, "not computed", f"{type(err).__name__}: {err}"), False
+
+
+def claims_table(inputs: RunData, claims: Sequence[Claim] | None = None) -> pd.DataFrame:
+    """One row per claim (:data:`COLUMNS`)."""
+    rows = []
+    for c in CLAIMS if claims is None else claims:
+        v, explain = evaluate(c, inputs)
+        why = v.why.strip().rstrip(".")
+        if v.verdict != HOLDS:
+            notes = " ".join(inputs.notes[k] for k in c.needs if inputs.notes.get(k)) \
+                if explain else ""
+            lead = "Possible cause: " if v.verdict == FAILS else ""
+            why = ". ".join(x for x in (why or "no reason recorded", lead + notes if notes
+                                        else "") if x).rstrip(".") + "."
+        else:
+            why = ""
+        rows.append({"id": c.id, "section": c.section, "figure": figure_text(c.figures),
+                     "statement": c.statement, "quantity": c.quantity,
+                     "criterion": f"{c.function}: {c.criterion}", "paper": c.paper,
+                     "run": v.value, "verdict": v.verdict, "why": why})
+    return pd.DataFrame(rows, columns=COLUMNS)
+
+
+def _md_cell(x) -> str:
+    return str(x).replace("|", "\\|").replace("\n", " ")
+
+
+def claims_markdown(df: pd.DataFrame, config: Mapping | None = None) -> str:
+    """The table as Markdown, with the run's preset and the verdict counts."""
+    counts = df["verdict"].value_counts()
+    lines = ["# Claims of the paper checked on this run", ""]
+    if config:
+        lines += [f"Preset `{config.get('preset', '?')}`: N = "
+                  f"{config.get('particles', {}).get('count', '?')}, loading rate "
+                  f"{config.get('loading', {}).get('strain_rate', '?')}, zoom rate "
+                  f"{config.get('zoom', {}).get('strain_rate', '?')} (the paper: N = "
+                  f"{PAPER_N}, {PAPER_LOADING_RATE:g}, {PAPER_ZOOM_RATE:g}).", ""]
+    lines += [f"{len(df)} claims: {int(counts.get(HOLDS, 0))} hold, "
+              f"{int(counts.get(FAILS, 0))} fail, {int(counts.get(UNRESOLVED, 0))} not "
+              "resolved here.", "",
+              "Each criterion was written from the paper's words before it was run on a result "
+              "and decides on ±2σ of this run's own spread: σ of the frames of the pressure "
+              "window for window averages, the scatter of a loading branch about a local line "
+              "for values at fixed φ or at p_z, block medians of the quiet rows for base-lines "
+              "and levels, √n for counts (one seed per preset, so no seed spread). A slope or "
+              "level holds when its 2σ interval lies on the paper's side, fails when it lies "
+              "on the other side, and is not resolved here when it straddles the bound; "
+              "`why` gives the reason and, from the cost model (`packings estimate`), what the "
+              "paper's rate or size would cost.", ""]
+    lines.append("| " + " | ".join(COLUMNS) + " |")
+    lines.append("|" + "---|" * len(COLUMNS))
+    for _, r in df.iterrows():
+        lines.append("| " + " | ".join(_md_cell(r[c]) for c in COLUMNS) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _rst(text) -> str:
+    out = str(text)
+    for ch in ("\\", "*", "`", "|", "_"):
+        out = out.replace(ch, "\\" + ch)
+    return out
+
+
+def claim_ids(figure: str) -> list[str]:
+    """Ids of the claims shown by one artefact (fig04, table1, ...)."""
+    return [c.id for c in CLAIMS if figure in c.figures]
+
+
+def caption_rst(df: pd.DataFrame, figure: str) -> str:
+    """The verdicts of one figure's claims as reStructuredText (included by its caption)."""
+    rows = df[df["id"].isin(claim_ids(figure))]
+    if not len(rows):
+        return "No claim of the paper is checked on this figure.\n"
+    lines = ["Verdicts on this run (Claims: claims.md):", ""]
+    for _, r in rows.iterrows():
+        lines.append(f"- **{_rst(r['id'])}** ({_rst(r['verdict'])}): {_rst(r['statement'])} "
+                     f"Run: {_rst(r['run'])}.")
+    return "\n".join(lines) + "\n"
+
+
+# ---------------------------------------------------------------------------------------------
+# what the paper's rate and size would cost (packings estimate)
+# ---------------------------------------------------------------------------------------------
+
+def _predicted(config: Mapping, rule: str, **over) -> float:
+    from packings.workflow import cost
+
+    v = copy.deepcopy(dict(config))
+    for key, value in over.items():
+        if isinstance(value, dict):
+            v[key] = {**v.get(key, {}), **value}
+        else:
+            v[key] = value
+    return float(sum(c.seconds for c in cost.rule_costs(v) if c.rule == rule))
+
+
+def cost_notes(config: Mapping, paper: Mapping | None = None) -> dict[str, str]:
+    """Sentences naming what the paper had that this run lacks and the cost model's time for
+    it with this run's N (keys: zoom_rate, slow_rates, loading_rate, size, frames)."""
+    try:
+        n = int(config["particles"]["count"])
+        mus = [float(m) for m in config["mu"]]
+        zr, lr = float(config["zoom"]["strain_rate"]), float(config["loading"]["strain_rate"])
+        rates01 = [zr, *map(float, config["zoom"].get("extra_rates", []))]
+        fe = float(config["loading"]["frames_every_strain"])
+        notes = {}
+        if zr <= PAPER_ZOOM_RATE:
+            notes["zoom_rate"] = "This run compresses the window at the paper's rate."
+        else:
+            t = _predicted(config, "zoom", zoom={"strain_rate": PAPER_ZOOM_RATE,
+                                                 "extra_rates": []})
+            notes["zoom_rate"] = (f"The paper compresses the window at {PAPER_ZOOM_RATE:g}, "
+                                  f"this run at {zr:g} ({zr / PAPER_ZOOM_RATE:g}x faster); the "
+                                  f"{len(mus)} zoom runs at {PAPER_ZOOM_RATE:g} with N = {n} "
+                                  f"are predicted at {human_duration(t)} (packings estimate).")
+        slow = [_predicted(config, "zoom", mu=[0.1], zoom={"strain_rate": r, "extra_rates": []})
+                for r in PAPER_SLOW_RATES]
+        notes["slow_rates"] = (f"The paper's Fig. 6 reaches {min(PAPER_SLOW_RATES):g}, this "
+                               f"run's slowest mu = 0.1 rate is {min(rates01):g}; mu = 0.1 at "
+                               + " and ".join(f"{r:g}" for r in PAPER_SLOW_RATES)
+                               + f" with N = {n} is predicted at "
+                               + " and ".join(human_duration(t) for t in slow) + ".")
+        if lr <= PAPER_LOADING_RATE:
+            notes["loading_rate"] = "This run loads at the paper's rate."
+        else:
+            t = _predicted(config, "load", loading={"strain_rate": PAPER_LOADING_RATE})
+            notes["loading_rate"] = (f"The paper loads at {PAPER_LOADING_RATE:g}, this run at "
+                                     f"{lr:g}; the {len(mus)} loading branches at "
+                                     f"{PAPER_LOADING_RATE:g} with N = {n} are predicted at "
+                                     f"{human_duration(t)}.")
+        size = f"The paper has N = {PAPER_N}, this run N = {n}"
+        if paper is not None and n < PAPER_N:
+            from packings.workflow import cost
+
+            total = sum(c.seconds for c in cost.rule_costs(paper))
+            size += (f"; the paper preset (workflow/presets/paper.yaml) is predicted at "
+                     f"{human_duration(total)} in all")
+        notes["size"] = size + "." if n < PAPER_N else "This run has the paper's N."
+        notes["frames"] = (f"Loading frames are {fe:g} apart in strain (about {2.1 * fe:.2g} in "
+                           "phi); a value at fixed phi needs 4 frames within +-0.01.")
+    except (KeyError, TypeError, ValueError, ImportError):
+        return {}
+    return notes
+
+
+def paper_preset(path: str | Path) -> dict | None:
+    """The validated paper preset (as `packings estimate --configfile` reads it), or None."""
+    try:
+        from packings.workflow.preset import load_preset
+
+        return load_preset(path)
+    except (OSError, ValueError, KeyError, ImportError) as err:
+        del err
+        return None
