@@ -79,6 +79,18 @@ def test_undershoot_is_found_with_its_depth_and_recovery():
     assert e.base == pytest.approx(BASE, rel=0.1)
 
 
+def test_undershoot_cut_short_by_the_window_end_is_still_found():
+    logr = _decay(1500, 4.0, 30.0, np.full(N, np.log10(BASE)))
+    k = np.arange(N)
+    # down to 0.2 x base-line at row 1700, back up two thirds of the dip by the last row
+    climb = -0.7 + 0.47 * (k - 1700) / (N - 1 - 1700)
+    logr = np.where(k >= 1700, np.log10(BASE) + climb, logr)
+    logr[1620:1700] = np.minimum(logr[1620:1700], np.log10(BASE) - 0.7 * (k[1620:1700] - 1620) / 80)
+    e = _events(_noisy(logr)).query("kind == 'event'").iloc[0]
+    assert e.undershoot and np.isnan(e.strain_recovery)
+    assert e.undershoot_depth == pytest.approx(10 ** -0.7, rel=0.3)
+
+
 def test_plain_decay_and_a_drop_that_stays_are_not_undershoots():
     plain = _decay(700, 4.0, 30.0, np.full(N, np.log10(BASE)))
     stays = plain.copy()

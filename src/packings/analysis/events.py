@@ -28,8 +28,9 @@ class EventParams:
     rows. baseline_strain: width of the running median over quiet rows. smooth_rows: running
     median used for the post-event minimum. undershoot_depth: a minimum below this fraction of
     the pre-event base-line (mean over `pre_event_strain` of quiet rows), and below its noise,
-    that climbs back to `recovery_fraction` of that base-line before the next episode is an
-    undershoot (the paper's decay below the plateau, then a slower return to it)."""
+    that climbs back to `recovery_fraction` of that base-line before the next episode (or, cut
+    short by it or by the window's end, climbs back at least half of the dip) is an undershoot
+    (the paper's decay below the plateau, then a slower return to it)."""
 
     threshold: float = 10.0
     end_factor: float = 2.0
@@ -174,11 +175,16 @@ def _undershoot(row, logr, smooth, base, quiet, strain, stop, prm: EventParams, 
     noise = _noise(smooth, base, quiet)
     if depth < prm.undershoot_depth and smooth[k] < pre_base - 3.0 * noise \
             and k >= row["end"]:
-        # a slow-down recovers towards the old base-line; a drop that stays is a new level
+        # a slow-down recovers towards the old base-line; a drop that stays is a new level.
+        # Recovered: back to recovery_fraction of the base-line (strain_recovery); cut short
+        # by the next episode or the window's end: climbed back at least half of the dip
         back = np.flatnonzero(smooth[k:stop] >= pre_base + np.log10(prm.recovery_fraction))
+        tail = smooth[k:stop][np.isfinite(smooth[k:stop])]
         if back.size:
             out["undershoot"] = True
             out["strain_recovery"] = float(strain[k + back[0]] - strain[k])
+        elif tail.size and tail[-1] - smooth[k] >= 0.5 * (pre_base - smooth[k]):
+            out["undershoot"] = True
     return out
 
 
