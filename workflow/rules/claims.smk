@@ -21,7 +21,6 @@ rule claims:
     localrule: True
     params:
         config={k: config[k] for k in CLAIM_KEYS if k in config},
-        results=RESULTS,
         paper_preset="workflow/presets/paper.yaml",
     script:
         "../scripts/claims.py"

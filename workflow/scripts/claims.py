@@ -10,7 +10,8 @@ with open(sm.log[0], "w") as log:
     sys.stderr = log
     config = dict(sm.params.config)
     notes = claims.cost_notes(config, claims.paper_preset(sm.params.paper_preset))
-    table = claims.claims_table(claims.load_inputs(config, sm.params.results, notes))
+    results = Path(sm.output.csv).parent.parent  # results/<preset>/claims/claims.csv
+    table = claims.claims_table(claims.load_inputs(config, str(results), notes))
     table.to_csv(sm.output.csv, index=False)
     Path(sm.output.md).write_text(claims.claims_markdown(table, config))
     for path in sm.output.captions:
