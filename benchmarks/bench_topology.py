@@ -51,6 +51,15 @@ def _hera(a, b, delta=0.01):
                                       internal_p=2.0, delta=delta))
 
 
+def _path(info):
+    """Which solver gave the value: SSP (local matching), auction (non-local) or POT."""
+    if info.method != "sparse":
+        return info.method
+    if any(n.startswith("auction: certificate not closed") for n in info.notes):
+        return "ssp after auction"
+    return "auction" if any("work budget" in n for n in info.notes) else "ssp"
+
+
 def bench_construction(n=4096, reps=5):
     i, j, fn, _ = random_contact_network(n, seed=1)
     for flag in (True, False):
@@ -83,7 +92,7 @@ def bench_w2(size, pot_max, reps=2):
         th, vh = _best(lambda a=a, b=b: _hera(a, b), 1)
         line = (
             f"W2 {kind:11} n={len(a):6d} m={len(b):6d}: ours {ts:7.3f} s "
-            f"[{info.method}, rounds={info.rounds}, cert. gap on W2^2 {info.gap_bound:.1e}]"
+            f"[{_path(info)}, rounds={info.rounds}, cert. gap on W2^2 {info.gap_bound:.1e}]"
             f" | hera {th:7.3f} s (rel.dev. {abs(vh - vs) / vs:.1e})"
         )
         if max(len(a), len(b)) <= pot_max:

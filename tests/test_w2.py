@@ -116,3 +116,84 @@ def test_certificate_buckets_agree():
     assert i1.size > 0
     assert set(zip(i1.tolist(), j1.tolist(), strict=True)) == set(
         zip(i4.tolist(), j4.tolist(), strict=True))
+
+
+def _auction_only(a, b, k=32, rtol=1e-11, **kw):
+    """The auction path alone (no SSP start, no SSP fallback)."""
+    from packings.topology.distances import W2Info, _candidates, _w2_auction
+
+    a, b = _order_pair(a, b)
+    info = W2Info(method="sparse", value=float("nan"), lower_bound=0.0)
+    rows, cols = _candidates(a, b, k)
+    val = _w2_auction(a, b, rows, cols, info, k, rtol, 60, 16, kw.get("widen", 4),
+                      kw.get("nonlocal_share", 0.25))
+    return val, info
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("k", [2, 32])
+def test_auction_path_exact_vs_pot(seed, k):
+    """Forward-reverse auction + certificate + column generation, forced, against POT."""
+    rng = np.random.default_rng(100 + seed)
+    n, m = rng.integers(50, 400, 2)
+    for a, b in ((random_diagram(rng, n), random_diagram(rng, m)),
+                 (_clustered(rng, n), _clustered(rng, m)),
+                 (random_diagram(rng, n), _clustered(rng, m))):
+        ref = pot_w2(a, b)
+        val, info = _auction_only(a, b, k=k)
+        assert val is not None, info.notes
+        assert abs(val - ref) <= 1e-9 * ref, (val, ref, info.notes)
+        assert info.lower_bound <= val and info.gap_bound <= 1e-10 * val**2
+
+
+def test_auction_path_non_local_widens_and_is_exact():
+    c = T.diagrams(*_net(1500, 7)[:3])[1]
+    d = T.diagrams(*_net(1500, 8)[:3])[1]
+    ref = pot_w2(c, d)
+    val, info = _auction_only(c, d, k=8, nonlocal_share=0.05)
+    assert val is not None and abs(val - ref) <= 1e-9 * ref, info.notes
+    assert any("not local" in s for s in info.notes)  # the first certificate saw it
+    val2, info2 = _auction_only(c, d, k=8, widen=1)  # column generation alone: same value
+    assert val2 is not None and abs(val2 - ref) <= 1e-9 * ref
+    assert info2.rounds > info.rounds
+
+
+def test_auction_ties_hand_over_to_ssp():
+    """Many exactly tied points start price wars; the bid budget hands over to exact SSP and
+    the value stays exact."""
+    a = np.vstack([np.tile([0.5, 0.25], (300, 1)), np.tile([0.7, 0.1], (200, 1))])
+    b = np.vstack([np.tile([0.75, 0.25], (350, 1)), np.tile([0.6, 0.2], (100, 1))])
+    ref = pot_w2(a, b)
+    val, info = T.wasserstein(a, b, method="sparse", return_info=True)
+    assert info.method == "sparse"
+    assert any("bid budget exceeded" in s for s in info.notes)
+    assert abs(val - ref) <= 1e-9 * ref, info.notes
+
+
+def test_auction_kernel_keeps_complementary_slackness():
+    """After a cold auction every A point pays within 2 eps of its cheapest option, and
+    every B point left to the diagonal is at price 0 (potential dB)."""
+    from packings.topology._auction import auction
+    from packings.topology.distances import _candidates, _csc, _csr, _diag_cost
+
+    rng = np.random.default_rng(4)
+    a, b = random_diagram(rng, 300), random_diagram(rng, 260)
+    n, m = len(a), len(b)
+    dA, dB = _diag_cost(a), _diag_cost(b)
+    rows, cols = _candidates(a, b, 12)
+    indptr, indices, cost, rows = _csr(n, m, rows, cols, a, b)
+    cptr, crow, ccost = _csc(m, indices, cost, rows)
+    q, asg, own, pay = state = (dB.copy(), np.full(n, -1, np.int64), np.full(m, -1, np.int64),
+                                np.zeros(n))
+    bids, eps, phases = auction(n, m, indptr, indices, cost, cptr, crow, ccost, dA, dB, state,
+                                0.25 * dA.max(), 8.0, 1e-12, False, np.zeros(0, np.int64),
+                                10**8)
+    assert bids > 0 and phases > 1
+    best = dA.copy()
+    np.minimum.at(best, rows, cost - q[indices])
+    assert np.all(pay - best <= 2 * eps + 1e-12)
+    assert np.all(q <= dB)
+    free = own < 0
+    assert np.allclose(q[free], dB[free], rtol=0, atol=1e-12)
+    matched = asg < m
+    assert np.all(own[asg[matched]] == np.flatnonzero(matched))  # one person per B point

@@ -25,6 +25,11 @@ __all__ = ["wasserstein", "bottleneck", "W2Info"]
 _EPS = np.finfo(np.float64).eps
 KQ0 = 32
 CR_BUDGET = 40  # column-reduction SSP work budget, in touched nodes per node
+WIDEN = 4  # factor on k once the first certificate shows a non-local matching
+NONLOCAL_SHARE = 0.25  # share of violating rows that marks a matching as non-local
+AUCTION_EPS0 = 0.25  # first eps of the auction, times the largest arc cost
+AUCTION_THETA = 8.0  # eps falls by this factor per phase
+AUCTION_BIDS = 400  # bid budget of one auction call, per node (80-140 used by non-local pairs)
 
 
 def _kdtree(x):
@@ -75,7 +80,7 @@ class W2Info:
     lower_bound: float  # proven lower bound on W2 (== value when exact)
     rounds: int = 0
     n_candidates: int = 0
-    n_augmentations: int = 0
+    n_augmentations: int = 0  # SSP augmentations plus auction bids
     gap_bound: float = 0.0  # proven bound on (cost - optimal cost), cost = W2^2
     notes: list = field(default_factory=list)
 
@@ -281,61 +286,119 @@ def _dual_bound(n, m, rows, cols, cost, dA, dB, piS, piT, row_viol):
     return dual - math.fsum(np.maximum(viol, 0.0).tolist()) - m * v_ds
 
 
-def _cold_solve(n, m, indptr, indices, cost, dA, dB, state, init):
-    """Solve on the candidate graph from scratch: column reduction + exact successive
-    shortest paths while that stays cheap, else an auction start, then SSP."""
-    from ._ssp import auction_init, solve_sparse_transport
-
-    warm = False
-    if init == "auction":
-        # local matchings (consecutive frames): column reduction + SSP is cheapest; give
-        # it a small work budget and switch to the auction start when it runs out (the
-        # work per node of local matchings grows slowly with n: ~33 at 10^4 nodes, ~68 at
-        # 4 x 10^4, hence the sqrt growth of the budget)
-        budget = int(CR_BUDGET * (n + m) * max(1.0, math.sqrt((n + m) / 1e4)))
-        n_aug, f, work = solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state,
-                                                False, budget)
-        state[5][0] = f
-        if n_aug >= 0:
-            return n_aug, f, work
-    if init == "auction" and indices.size:
-        # eps-scaling from 0.3 to 0.003 x the mean candidate cost (factor 10): prices can
-        # only fall in a forward auction, so a large first eps would overshoot for good
-        mc = float(np.mean(cost))
-        if mc > 0.0:
-            auction_init(n, m, indptr, indices, cost, dA, dB, state, 0.3 * mc, 0.003 * mc,
-                         10.0, 100 * (n + m) + 10 * indices.size)
-            warm = True
-    n_aug, f, work = solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state,
-                                            warm, -1)
-    state[5][0] = f
-    return n_aug, f, work
+def _csc(m, indices, cost, rows):
+    """Column view of the CSR candidate graph: (column pointers, rows, costs)."""
+    order = np.argsort(indices, kind="stable")
+    cptr = np.zeros(m + 1, np.int64)
+    np.add.at(cptr, indices + 1, 1)
+    np.cumsum(cptr, out=cptr)
+    return cptr, np.ascontiguousarray(rows[order]), np.ascontiguousarray(cost[order])
 
 
-def _w2_sparse(a, b, k=32, rtol=1e-11, max_rounds=60, per_row=16, init="auction"):
-    """Sparse exact W2 with dual certificate (column generation).  Returns (value, W2Info)
-    or (None, info) when the certificate cannot be closed (round-off only)."""
+def _auction_bound(a, b, dA, dB, state, indptr, indices, cost, rows, per_row):
+    """Primal cost, proven lower bound and violating non-candidate arcs of an auction state.
+
+    Dual (see ``_auction.py``): B potentials dB_j - p_j, A potentials u_i = the cheapest
+    option of A_i, over the candidate arcs and the diagonal, lowered by the certificate's
+    violation over every other arc (exact 3-D nearest-neighbour queries, :func:`_certify`)."""
+    q, asg, own, pay = state
+    n, m = a.shape[0], b.shape[0]
+    u = dA.copy()
+    if rows.size:
+        np.minimum.at(u, rows, cost - q[indices])
+    row_viol, bi, bj = _certify(a, b, -u, q, indptr, indices, KQ0, per_row=per_row)
+    lower = math.fsum((u - row_viol).tolist()) + math.fsum(q.tolist())
+    ia = np.flatnonzero(asg < m)
+    jb = asg[ia]
+    c = (a[ia, 0] - b[jb, 0]) ** 2 + (a[ia, 1] - b[jb, 1]) ** 2
+    primal = math.fsum(np.concatenate([c, dA[asg == m], dB[own < 0]]).tolist())
+    # round-off of the dual sum: its terms are computed from numbers up to `big`
+    big = max(float(np.abs(u[u < dA]).max(initial=0.0)), float(np.abs(q).max()))
+    resolution = 8.0 * _EPS * big * (n + m)
+    return primal, lower, bi, bj, float(row_viol.max()) if row_viol.size else 0.0, resolution
+
+
+def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, nonlocal_share):
+    """Exact W2 by the forward-reverse auction (``_auction.py``) with column generation:
+    solve on the candidate graph to eps-optimality, certify over the complete graph, add
+    the violating arcs, rebid the rows that have them.  Returns the value, or None when
+    the certificate does not close (round-off of the prices)."""
+    from ._auction import auction
+
+    n, m = a.shape[0], b.shape[0]
+    dA, dB = _diag_cost(a), _diag_cost(b)
+    state = (dB.copy(), np.full(n, -1, np.int64), np.full(m, -1, np.int64), np.zeros(n))
+    eps = 0.0
+    redo = np.zeros(0, np.int64)
+    budget = AUCTION_BIDS * (n + m)
+    viol = 0.0  # largest violation found by the last certificate
+    for rnd in range(1, max_rounds + 1):
+        indptr, indices, cost, rows = _csr(n, m, rows, cols, a, b)
+        cols = indices
+        cptr, crow, ccost = _csc(m, indices, cost, rows)
+        if rnd == 1:
+            c_top = max(float(np.max(cost)) if cost.size else 0.0, float(dA.max()),
+                        float(dB.max()))
+            bids, eps, phases = auction(n, m, indptr, indices, cost, cptr, crow, ccost, dA,
+                                        dB, state, AUCTION_EPS0 * c_top, AUCTION_THETA,
+                                        0.25 * rtol, False, redo, budget)
+        else:
+            bids, eps, phases = auction(n, m, indptr, indices, cost, cptr, crow, ccost, dA,
+                                        dB, state, max(eps, viol / AUCTION_THETA),
+                                        AUCTION_THETA, 0.25 * rtol, True, redo, budget)
+        if bids < 0:
+            # price wars between (nearly) tied points: eps steps too small to settle them
+            info.notes.append(f"auction round {rnd}: bid budget exceeded")
+            return None
+        info.rounds += 1
+        info.n_candidates = int(indices.size)
+        info.n_augmentations += int(bids)
+        primal, lower, bi, bj, viol, res = _auction_bound(a, b, dA, dB, state, indptr,
+                                                          indices, cost, rows, per_row)
+        gap = max(primal - lower, 0.0)
+        if gap <= max(rtol * primal, res):
+            info.value = math.sqrt(primal)
+            info.gap_bound = float(gap)
+            info.lower_bound = math.sqrt(max(primal - gap, 0.0))
+            return info.value
+        n_bad = np.unique(bi).size
+        info.notes.append(f"auction round {rnd}: eps {eps:.3g}, gap {gap:.3g}, "
+                          f"{n_bad} rows violate")
+        if bi.size == 0:
+            return None
+        redo = np.unique(bi)
+        rows = np.concatenate([rows, bi])
+        cols = np.concatenate([cols, bj])
+        if rnd == 1 and widen > 1 and n_bad > nonlocal_share * n and k < max(n, m):
+            k = min(widen * k, max(n, m))
+            r2, c2 = _candidates(a, b, k)
+            rows = np.concatenate([rows, r2])
+            cols = np.concatenate([cols, c2])
+            redo = np.arange(n)
+            info.notes.append(f"auction round {rnd}: not local, k -> {k}")
+    return None
+
+
+def _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, budget):
+    """Exact W2 by successive shortest paths (``_ssp.py``) on the candidate graph, with the
+    certificate and column generation (warm rounds: rows with a new arc of negative reduced
+    cost are freed, SSP re-routes them).  With ``budget`` only one round, under a work
+    budget that suits local matchings (consecutive frames) in the first round.  Returns
+    (value or None, whether the budget ran out)."""
     from ._ssp import solve_sparse_transport
 
     n, m = a.shape[0], b.shape[0]
     dA, dB = _diag_cost(a), _diag_cost(b)
-    rows, cols = _candidates(a, b, k)
-    cold_work = 0
-    info = W2Info(method="sparse", value=float("nan"), lower_bound=0.0)
-    state = (
-        np.full(n, -1, np.int64),
-        np.full(m, -1, np.int64),
-        np.zeros(m),
-        np.zeros(n + 1),
-        np.zeros(m + 1),
-        np.zeros(1, np.int64),
-    )
+    state = (np.full(n, -1, np.int64), np.full(m, -1, np.int64), np.zeros(m),
+             np.zeros(n + 1), np.zeros(m + 1), np.zeros(1, np.int64))
     mateA, mateB, costB, piS, piT, _ = state
-    warm = False
+    # the work per node of local matchings grows slowly with n: ~33 touched nodes at 10^4
+    # nodes, ~68 at 4 x 10^4, hence the sqrt growth of the budget
+    limit = int(CR_BUDGET * (n + m) * max(1.0, math.sqrt((n + m) / 1e4))) if budget else -1
     for rnd in range(1, max_rounds + 1):
         indptr, indices, cost, rows = _csr(n, m, rows, cols, a, b)
         cols = indices
-        if warm:
+        if rnd > 1:
             # new arcs may have negative reduced cost: free their rows (unmatch) and raise
             # the row potential; this restores the reduced-cost conditions exactly.  Old
             # arcs are >= 0 up to round-off (Dijkstra clips those), hence the tolerance.
@@ -350,27 +413,13 @@ def _w2_sparse(a, b, k=32, rtol=1e-11, max_rounds=60, per_row=16, init="auction"
                 mateB[old[old < m]] = -1
                 mateA[fr] = -1
                 piS[fr] += lift[fr]
-        if not warm:
-            n_aug, f, work = _cold_solve(n, m, indptr, indices, cost, dA, dB, state, init)
-            cold_work = work + 50 * (n + m)
-        else:
-            if init == "auction":
-                # the freed rows re-bid at a small eps from the current prices: their
-                # augmenting paths then stay short (no lifted potentials)
-                from ._ssp import auction_init
-
-                mc = float(np.mean(cost))
-                auction_init(n, m, indptr, indices, cost, dA, dB, state, 0.003 * mc,
-                             0.003 * mc, 10.0, 100 * (n + m) + 10 * indices.size, True)
-            n_aug, f, work = solve_sparse_transport(n, m, indptr, indices, cost, dA, dB,
-                                                    state, True, cold_work)
-            state[5][0] = f
-            if n_aug < 0:
-                # the warm start explores too much (long augmenting paths): restart cold
-                info.notes.append(f"round {rnd}: warm start abandoned, cold restart")
-                n_aug, f, work = _cold_solve(n, m, indptr, indices, cost, dA, dB, state, init)
-        warm = True
-        info.rounds = rnd
+        n_aug, f, _ = solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state,
+                                             rnd > 1, limit if rnd == 1 else -1)
+        state[5][0] = f
+        if n_aug < 0:
+            info.notes.append("ssp: work budget of a local matching exceeded")
+            return None, True
+        info.rounds += 1
         info.n_candidates = int(indices.size)
         info.n_augmentations += int(n_aug)
         total = _primal_cost(a, b, mateA, mateB, dA, dB)
@@ -381,15 +430,43 @@ def _w2_sparse(a, b, k=32, rtol=1e-11, max_rounds=60, per_row=16, init="auction"
             info.value = math.sqrt(total)
             info.gap_bound = float(gap)
             info.lower_bound = math.sqrt(max(total - gap, 0.0))
-            return info.value, info
-        n_bad = np.unique(bi).size
-        info.notes.append(f"round {rnd}: gap {gap:.3g}, {n_bad} rows violate")
+            return info.value, False
+        info.notes.append(f"ssp round {rnd}: gap {gap:.3g}, {np.unique(bi).size} rows violate")
         if bi.size == 0:
             break
         rows = np.concatenate([rows, bi])
         cols = np.concatenate([cols, bj])
-    info.method = "failed"
-    return None, info
+    return None, False
+
+
+def _w2_sparse(a, b, k=32, rtol=1e-11, max_rounds=60, per_row=16, init="auction",
+               widen=WIDEN, nonlocal_share=NONLOCAL_SHARE):
+    """Sparse exact W2 with dual certificate (column generation).  Returns (value, W2Info)
+    or (None, info) when the certificate cannot be closed (round-off only).
+
+    ``init="auction"`` (default): successive shortest paths under the work budget of a
+    local matching (then column generation with SSP); if the budget runs out, the
+    forward-reverse auction with column generation (``widen`` x k neighbours at once when
+    more than ``nonlocal_share`` of the rows violate its first certificate); exact SSP
+    without a budget only if the auction's certificate does not close (price wars of tied
+    points).  ``init="column"``: exact SSP from column reduction only."""
+    rows, cols = _candidates(a, b, k)
+    info = W2Info(method="sparse", value=float("nan"), lower_bound=0.0)
+    if init == "auction":
+        val, exceeded = _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, True)
+        if val is None and exceeded:
+            val = _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen,
+                              nonlocal_share)
+            if val is None:
+                info.notes.append("auction: certificate not closed, exact SSP")
+        if val is not None or not exceeded:
+            if val is None:
+                info.method = "failed"
+            return val, info
+    val, _ = _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, False)
+    if val is None:
+        info.method = "failed"
+    return val, info
 
 
 def wasserstein(
@@ -410,18 +487,20 @@ def wasserstein(
         Rows ``(birth, death)``; may be empty.
     method : {'auto', 'sparse', 'pot'}
         'pot': dense exact solver of POT via ``gudhi.wasserstein`` (reference).
-        'sparse': k-NN candidate graph + exact min-cost flow (SSP, auction start for
-        non-local matchings) + dual certificate, growing the candidate graph with the
-        most violating arcs until the certificate holds (memory O((n + m) k)); POT is
-        called only if round-off keeps the certificate from closing.  'auto': 'pot'
+        'sparse': k-NN candidate graph + successive shortest paths (local matchings) or
+        a forward-reverse auction with eps-scaling (non-local ones) + dual certificate,
+        growing the candidate graph with the most violating arcs until the certificate
+        holds (memory O((n + m) k)); POT is called only if round-off keeps the
+        certificate from closing.  'auto': 'pot'
         when ``len(a) + len(b) <= small``, else 'sparse'.
     k : int
         Nearest neighbours per point (both directions) in the candidate graph.
     rtol : float
         Accept the sparse solution when the proven optimality gap on W2^2 is at most
         ``rtol * W2^2``; the returned value is then within a relative ``rtol / 2``
-        (above) of the exact W2.  The default 1e-11 is exact for all practical purposes;
-        larger values are an approximate mode with that error bound.
+        (above) of the exact W2 (or within the round-off of the dual sum, 8 ulp of its
+        largest term per point, if that is larger).  The default 1e-11 is exact for all
+        practical purposes; larger values are an approximate mode with that error bound.
     return_info : bool
         Also return a :class:`W2Info`.
     """

@@ -1,0 +1,57 @@
+"""CPU time of the topology of every zoom window of a finished run (diagrams of every frame,
+W2 and bottleneck of every consecutive pair), the same work as the workflow's zoom topology
+rule, with the W2 part alone and the ratio to the window of mu = 0.1.
+
+    python benchmarks/bench_zoom_topology.py results/default            # every zoom window
+    python benchmarks/bench_zoom_topology.py results/default --rate 1e-06
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+
+from packings.analysis.runs import topology_of_run
+from packings.topology import distances as dist
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("results", type=Path)
+    ap.add_argument("--rate", default="1e-06")
+    args = ap.parse_args()
+    runs = sorted((args.results / "sim").glob(f"zoom_mu*_rate{args.rate}.h5"),
+                  key=lambda p: float(re.search(r"mu([0-9.e+-]+)_rate", p.name).group(1)))
+    dist.wasserstein(np.array([[1.0, 0.0], [0.5, 0.2]]), np.array([[0.9, 0.0]]),
+                     method="sparse")  # compile outside the timings
+    w2_time = {"t": 0.0}
+    inner = dist.wasserstein
+
+    def timed(*a, **k):
+        t = time.process_time()
+        out = inner(*a, **k)
+        w2_time["t"] += time.process_time() - t
+        return out
+
+    import packings.topology.analysis as analysis
+    analysis.wasserstein = timed
+    rows = []
+    for run in runs:
+        mu = float(re.search(r"mu([0-9.e+-]+)_rate", run.name).group(1))
+        w2_time["t"] = 0.0
+        t = time.process_time()
+        _, d = topology_of_run(run, None, distances=True)
+        rows.append((mu, time.process_time() - t, w2_time["t"], len(d)))
+    ref = next((r[1] for r in rows if r[0] == 0.1), float("nan"))
+    print("| mu | topology CPU | of it W2 | distance rows | / mu = 0.1 |")
+    print("|---|---|---|---|---|")
+    for mu, tot, w2, nd in rows:
+        print(f"| {mu:g} | {tot:.1f} s | {w2:.1f} s | {nd} | {tot / ref:.2f} |")
+
+
+if __name__ == "__main__":
+    main()
