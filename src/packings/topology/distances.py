@@ -385,7 +385,7 @@ def _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, budget):
     cost are freed, SSP re-routes them).  With ``budget`` only one round, under a work
     budget that suits local matchings (consecutive frames) in the first round.  Returns
     (value or None, whether the budget ran out)."""
-    from ._ssp import solve_sparse_transport
+    from ._ssp import auction_init, solve_sparse_transport
 
     n, m = a.shape[0], b.shape[0]
     dA, dB = _diag_cost(a), _diag_cost(b)
@@ -413,6 +413,12 @@ def _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, budget):
                 mateB[old[old < m]] = -1
                 mateA[fr] = -1
                 piS[fr] += lift[fr]
+        if rnd > 1:
+            # the freed rows re-bid at a small eps from the current prices (a forward
+            # auction on the graph): their augmenting paths then stay short
+            mc = float(np.mean(cost))
+            auction_init(n, m, indptr, indices, cost, dA, dB, state, 0.003 * mc, 0.003 * mc,
+                         10.0, 100 * (n + m) + 10 * indices.size, True)
         n_aug, f, _ = solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state,
                                              rnd > 1, limit if rnd == 1 else -1)
         state[5][0] = f
