@@ -95,13 +95,15 @@ def test_solver_paths_agree():
         assert val is not None and abs(val - ref) <= 1e-9 * ref, (init, info.notes)
 
 
-def test_certificate_buckets_agree():
-    """The bucketed lifted certificate gives the same violations as one bucket."""
-    c = T.diagrams(*_net(3000, 27)[:3])[1]
-    d = T.diagrams(*_net(3000, 28)[:3])[1]
+@pytest.mark.parametrize("per_row", [1, 16, None])
+def test_certificate_matches_brute_force(per_row):
+    """The k-d tree certificate finds every row's exact violation over the complete graph
+    and its most violating arcs (ties by column), as the dense reduced costs say."""
+    c = T.diagrams(*_net(1500, 27)[:3])[1]
+    d = T.diagrams(*_net(1500, 28)[:3])[1]
     a, b = _order_pair(c, d)
     from packings.topology._ssp import solve_sparse_transport
-    from packings.topology.distances import _candidates, _csr, _diag_cost
+    from packings.topology.distances import _btree, _candidates, _csr, _diag_cost
 
     n, m = len(a), len(b)
     rows, cols = _candidates(a, b, 8)
@@ -110,12 +112,20 @@ def test_certificate_buckets_agree():
              np.zeros(n + 1), np.zeros(m + 1), np.zeros(1, np.int64))
     solve_sparse_transport(n, m, indptr, indices, cost, _diag_cost(a), _diag_cost(b), state,
                            False, -1)
-    r1, i1, j1 = _certify(a, b, state[3], state[4], indptr, indices, 32, n_buckets=1)
-    r4, i4, j4 = _certify(a, b, state[3], state[4], indptr, indices, 32, n_buckets=5)
-    assert np.allclose(r1, r4, rtol=1e-12, atol=1e-13)
-    assert i1.size > 0
-    assert set(zip(i1.tolist(), j1.tolist(), strict=True)) == set(
-        zip(i4.tolist(), j4.tolist(), strict=True))
+    piS, piT = state[3], state[4]
+    row_viol, bi, bj = _certify(a, b, piS, piT, _btree(b), per_row=per_row)
+    rc = ((a[:, None, :] - b[None, :, :]) ** 2).sum(-1) + piS[:n, None] - piT[None, :m]
+    assert np.allclose(row_viol, np.maximum(-rc.min(axis=1), 0.0), rtol=0, atol=1e-14)
+    assert (row_viol > 1e-9).sum() > 10  # k = 8 misses arcs of this non-local pair
+    noise = 1e-12 * (1.0 + 2 * np.abs(piT).max() + np.abs(piS).max() + (a.max() + b.max()) ** 2)
+    want_i, want_j = [], []
+    for i in range(n):
+        js = np.flatnonzero(rc[i] < -noise)
+        js = js[np.lexsort((js, rc[i, js]))][:per_row]
+        want_i += [i] * js.size
+        want_j += js.tolist()
+    assert bi.tolist() == want_i
+    assert bj.tolist() == want_j
 
 
 def _auction_only(a, b, k=32, rtol=1e-11, **kw):

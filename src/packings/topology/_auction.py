@@ -139,6 +139,7 @@ def auction(n, m, indptr, indices, cost, cptr, crow, ccost, dA, dB, state, eps0,
     eps = eps0
     bids = 0
     phases = 0
+    at_target = False
     if not warm:
         q[:] = dB
     else:
@@ -190,7 +191,22 @@ def auction(n, m, indptr, indices, cost, cptr, crow, ccost, dA, dB, state, eps0,
                 total += dB[j]
             big = max(big, abs(q[j]))
         target = max(rel_gap * total / (2 * max(n, 1)), FLOOR_ULPS * 2.220446049250313e-16 * big)
-        if eps <= target:
+        # the target moves with the cost: a phase at the target of the previous one ends
+        # the scaling (else a falling cost keeps asking for one more phase)
+        if eps <= target or at_target:
             break
+        at_target = eps / theta <= target
         eps = max(eps / theta, target)
     return bids, eps, phases
+
+
+@njit(cache=True)
+def cheapest(n, indptr, indices, cost, q, dA):
+    """The cheapest option of every person: min(dA_i, min over its arcs of c_ij - q_j)."""
+    u = dA[:n].copy()
+    for i in range(n):
+        for e in range(indptr[i], indptr[i + 1]):
+            w = cost[e] - q[indices[e]]
+            if w < u[i]:
+                u[i] = w
+    return u

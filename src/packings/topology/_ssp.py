@@ -463,25 +463,15 @@ def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm, bud
 
 
 @njit(cache=True)
-def is_candidate(rows, idx, indptr, indices):
-    """out[r, t] = (rows[r], idx[r, t]) is an arc of the CSR graph (sorted columns)."""
-    R, Kq = idx.shape
-    out = np.zeros((R, Kq), np.bool_)
-    for r in range(R):
-        lo0 = indptr[rows[r]]
-        hi0 = indptr[rows[r] + 1]
-        for t in range(Kq):
-            j = idx[r, t]
-            lo = lo0
-            hi = hi0
-            while lo < hi:
-                mid = (lo + hi) >> 1
-                if indices[mid] < j:
-                    lo = mid + 1
-                else:
-                    hi = mid
-            out[r, t] = lo < hi0 and indices[lo] == j
-    return out
+def row_violation(n, indptr, indices, cost, piS, piT):
+    """max(0, -min reduced cost c_ij + piS_i - piT_j) over the arcs of every row."""
+    viol = np.zeros(n)
+    for i in range(n):
+        for e in range(indptr[i], indptr[i + 1]):
+            v = piT[indices[e]] - piS[i] - cost[e]
+            if v > viol[i]:
+                viol[i] = v
+    return viol
 
 
 @njit(cache=True)

@@ -23,19 +23,12 @@ import numpy as np
 __all__ = ["wasserstein", "bottleneck", "W2Info"]
 
 _EPS = np.finfo(np.float64).eps
-KQ0 = 32
 CR_BUDGET = 40  # column-reduction SSP work budget, in touched nodes per node
 WIDEN = 4  # factor on k once the first certificate shows a non-local matching
 NONLOCAL_SHARE = 0.25  # share of violating rows that marks a matching as non-local
 AUCTION_EPS0 = 0.25  # first eps of the auction, times the largest arc cost
 AUCTION_THETA = 8.0  # eps falls by this factor per phase
 AUCTION_BIDS = 400  # bid budget of one auction call, per node (80-140 used by non-local pairs)
-
-
-def _kdtree(x):
-    from scipy.spatial import cKDTree
-
-    return cKDTree(x)
 
 
 def _as_diagram(a) -> np.ndarray:
@@ -139,13 +132,6 @@ def _csr(n, m, rows, cols, a, b):
     return indptr, cols, cost, rows
 
 
-def _is_candidate(rows, idx, indptr, indices):
-    from ._ssp import is_candidate
-
-    idx = np.ascontiguousarray(idx, dtype=np.int64)
-    return is_candidate(rows.astype(np.int64), idx, indptr, indices)
-
-
 def _primal_cost(a, b, mateA, mateB, dA, dB):
     n, m = a.shape[0], b.shape[0]
     ia = np.flatnonzero(mateA < m)
@@ -155,121 +141,37 @@ def _primal_cost(a, b, mateA, mateB, dA, dB):
     return math.fsum(parts.tolist())
 
 
-def _certify_part(a, b, piS_a, piT_b, indptr, indices, kq0, per_row, noise, gcol):
-    """One bucket of B columns (global indices ``gcol``) of :func:`_certify`."""
-    from scipy.spatial import cKDTree
+def _certify(a, b, piS, piT, tree, per_row=None):
+    """Certified bound on the reduced costs ``c_ij + piS_i - piT_j`` of all A->B arcs.
+
+    An exact branch-and-bound query per row on the k-d tree of the B points (``_kdtree``):
+    ``row_viol[i] = max(0, -min_j rc_ij)`` over the complete graph, and the ``per_row``
+    most violating arcs of each row (violation above a round-off allowance; all of them
+    when ``per_row`` is None), most violating first.  Candidate arcs of the auction have
+    rc >= 0 exactly; those of SSP up to round-off, below the allowance.
+
+    Returns (row_viol, bad_i, bad_j)."""
+    from ._kdtree import certify
 
     n, m = a.shape[0], b.shape[0]
-    P = float(piT_b.max())
-    z = np.sqrt(np.maximum(P - piT_b, 0.0))
-    tree = cKDTree(np.column_stack([b, z]))
-    q = np.column_stack([a, np.zeros(n)])
-    rows = np.arange(n)
-    kq = min(kq0, m)
-    row_viol = np.zeros(n)
-    bad_i, bad_j, bad_r = [], [], []
-    # arcs with rc_ij < 0 lie in the lifted ball of radius sqrt(P - piS_i) around the
-    # query: search only there (rows grouped by radius; cKDTree takes a scalar bound)
-    rad2 = np.maximum(P - piS_a + 2.0 * noise, 0.0)
-    while rows.size:
-        dist = np.empty((rows.size, kq))
-        idx = np.empty((rows.size, kq), np.int64)
-        order = np.argsort(rad2[rows], kind="stable")
-        for g in np.array_split(order, min(16, rows.size)):
-            if g.size == 0:
-                continue
-            ub = math.sqrt(float(rad2[rows[g]].max())) * (1.0 + 1e-9)
-            if ub <= 0.0:
-                dist[g], idx[g] = np.inf, m
-                continue
-            dg, ig = tree.query(q[rows[g]], k=kq, distance_upper_bound=ub)
-            dist[g] = np.asarray(dg).reshape(g.size, kq)
-            idx[g] = np.asarray(ig).reshape(g.size, kq)
-        missing = idx >= m  # beyond the bound: reduced cost >= -noise
-        idx = np.where(missing, 0, idx)
-        r2 = rows[:, None]
-        gidx = gcol[idx]
-        is_cand = _is_candidate(rows, gidx, indptr, indices) | missing
-        c = (a[r2, 0] - b[idx, 0]) ** 2 + (a[r2, 1] - b[idx, 1]) ** 2
-        rc = c + piS_a[r2] - piT_b[idx]
-        rc_nc = np.where(is_cand, np.inf, rc)
-        row_viol[rows] = np.maximum(row_viol[rows], -rc_nc.min(axis=1))
-        neg = rc_nc < 0.0
-        if neg.any():
-            ii, jj = np.nonzero(neg)
-            bad_i.append(rows[ii])
-            bad_j.append(gidx[ii, jj])
-            bad_r.append(rc_nc[ii, jj])
-        if kq >= m:
-            break
-        # every arc not returned has reduced cost >= last lifted value - noise
-        tail = dist[:, -1] ** 2 - P + piS_a[rows] - noise
-        more = tail < 0.0
-        if per_row is not None:
-            # enough violating arcs found and the worst one is known: row_viol is exact
-            more &= (neg.sum(axis=1) < per_row) | (tail < -row_viol[rows])
-        rows = rows[more]
-        kq = min(2 * kq, m)
-    if not bad_i:
-        return row_viol, np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
-    return row_viol, np.concatenate(bad_i), np.concatenate(bad_j), np.concatenate(bad_r)
-
-
-def _certify(a, b, piS, piT, indptr, indices, kq0, per_row=None, n_buckets=None):
-    """Certified lower bound on the reduced costs of all non-candidate A->B arcs.
-
-    min_j (|a_i - b_j|^2 - piT_j) is an exact nearest-neighbour query in 3D after
-    lifting b_j -> (b_j, sqrt(P - piT_j)) with P = max piT_j.  For each row we take the
-    ``kq`` lifted nearest neighbours (sorted by reduced cost), skip the candidate arcs,
-    recompute the reduced cost of the others exactly, and bound every arc not returned
-    by the last returned lifted value (minus a round-off allowance); rows where that bound
-    is not conclusive are queried again with a larger ``kq``.
-
-    Returns (row_viol, bad_i, bad_j): row_viol[i] = max(0, -min reduced cost) over the
-    arcs A_i -> B_j outside the candidate graph, and the violating arcs found (with
-    ``per_row``: only the ``per_row`` most violating ones of each row).
-
-    The columns are split into buckets of similar piT_j, each with its own lift: one
-    lift over a wide range of piT_j makes the 3-D tree badly shaped (slow queries)."""
-    n, m = a.shape[0], b.shape[0]
-    piT_b = piT[:m]
-    piS_a = piS[:n]
-    scale = 1.0 + 2.0 * float(np.abs(piT_b).max()) + float(np.abs(piS_a).max())
+    u = np.ascontiguousarray(-piS[:n])
+    q = np.ascontiguousarray(piT[:m])
+    scale = 1.0 + 2.0 * float(np.abs(q).max()) + float(np.abs(u).max())
     scale += (float(np.max(np.abs(a))) + float(np.max(np.abs(b)))) ** 2
-    noise = 1e-12 * scale
-    if n_buckets is None:
-        n_buckets = max(1, min(8, m // 2000))
-    order = np.argsort(piT_b, kind="stable")
-    row_viol = np.zeros(n)
-    parts = []
-    for g in np.array_split(order, n_buckets):
-        if g.size == 0:
-            continue
-        g = np.sort(g)
-        rv, bi, bj, br = _certify_part(a, b[g], piS_a, piT_b[g], indptr, indices, kq0,
-                                       per_row, noise, g)
-        np.maximum(row_viol, rv, out=row_viol)
-        parts.append((bi, bj, br))
-    bi = np.concatenate([p[0] for p in parts])
-    bj = np.concatenate([p[1] for p in parts])
-    br = np.concatenate([p[2] for p in parts])
-    if bi.size == 0:
-        return row_viol, bi, bj
-    if per_row is not None:
-        # the most violating arcs of each row first (ties by column: deterministic)
-        o = np.lexsort((bj, br, bi))
-        bi, bj = bi[o], bj[o]
-        keep = np.ones(bi.size, bool)
-        keep[1:] = (bi[1:] != bi[:-1]) | (bj[1:] != bj[:-1])  # re-queried duplicates
-        bi, bj = bi[keep], bj[keep]
-        start = np.searchsorted(bi, bi, side="left")
-        rank = np.arange(bi.size) - start
-        sel = rank < per_row
-        bi, bj = bi[sel], bj[sel]
-    return row_viol, bi, bj
+    row_viol, count, cols = certify(a, b, u, q, tree, m if per_row is None else per_row,
+                                    1e-12 * scale)
+    held = np.arange(cols.shape[1])[None, :] < count[:, None]
+    bi = np.nonzero(held)[0].astype(np.int64)
+    return row_viol, bi, cols[held]
 
 
-def _dual_bound(n, m, rows, cols, cost, dA, dB, piS, piT, row_viol):
+def _btree(b):
+    from ._kdtree import LEAF, build_tree
+
+    return build_tree(np.ascontiguousarray(b), LEAF)
+
+
+def _dual_bound(n, m, indptr, cols, cost, dA, dB, piS, piT, row_viol):
     """LP lower bound on the optimal cost (W2^2) from the potentials.
 
     Dual of the transport problem: maximise sum_v demand(v) piT(v) - sum_u supply(u)
@@ -277,9 +179,9 @@ def _dual_bound(n, m, rows, cols, cost, dA, dB, piS, piT, row_viol):
     largest violation of u's arcs (candidate, diagonal and non-candidate ones, the latter
     from the certificate) makes the potentials feasible for the dense problem; the dual
     objective of that feasible point is a proven lower bound."""
-    viol = row_viol.copy()
-    rc = cost + piS[rows] - piT[cols]
-    np.maximum.at(viol, rows, -rc)
+    from ._ssp import row_violation
+
+    viol = np.maximum(row_viol, row_violation(n, indptr, cols, cost, piS, piT))
     viol = np.maximum(viol, -(dA + piS[:n] - piT[m]))
     v_ds = max(0.0, float(np.max(-(dB + piS[n] - piT[:m]))), -(piS[n] - piT[m]))
     dual = math.fsum(piT[:m].tolist()) + n * piT[m] - math.fsum(piS[:n].tolist()) - m * piS[n]
@@ -295,18 +197,18 @@ def _csc(m, indices, cost, rows):
     return cptr, np.ascontiguousarray(rows[order]), np.ascontiguousarray(cost[order])
 
 
-def _auction_bound(a, b, dA, dB, state, indptr, indices, cost, rows, per_row):
+def _auction_bound(a, b, dA, dB, state, indptr, indices, cost, rows, per_row, tree):
     """Primal cost, proven lower bound and violating non-candidate arcs of an auction state.
 
     Dual (see ``_auction.py``): B potentials dB_j - p_j, A potentials u_i = the cheapest
     option of A_i, over the candidate arcs and the diagonal, lowered by the certificate's
-    violation over every other arc (exact 3-D nearest-neighbour queries, :func:`_certify`)."""
+    violation over every other arc (:func:`_certify`)."""
+    from ._auction import cheapest
+
     q, asg, own, pay = state
     n, m = a.shape[0], b.shape[0]
-    u = dA.copy()
-    if rows.size:
-        np.minimum.at(u, rows, cost - q[indices])
-    row_viol, bi, bj = _certify(a, b, -u, q, indptr, indices, KQ0, per_row=per_row)
+    u = cheapest(n, indptr, indices, cost, q, dA)
+    row_viol, bi, bj = _certify(a, b, -u, q, tree, per_row=per_row)
     lower = math.fsum((u - row_viol).tolist()) + math.fsum(q.tolist())
     ia = np.flatnonzero(asg < m)
     jb = asg[ia]
@@ -318,7 +220,8 @@ def _auction_bound(a, b, dA, dB, state, indptr, indices, cost, rows, per_row):
     return primal, lower, bi, bj, float(row_viol.max()) if row_viol.size else 0.0, resolution
 
 
-def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, nonlocal_share):
+def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, nonlocal_share,
+                tree=None):
     """Exact W2 by the forward-reverse auction (``_auction.py``) with column generation:
     solve on the candidate graph to eps-optimality, certify over the complete graph, add
     the violating arcs, rebid the rows that have them.  Returns the value, or None when
@@ -326,6 +229,7 @@ def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, non
     from ._auction import auction
 
     n, m = a.shape[0], b.shape[0]
+    tree = _btree(b) if tree is None else tree
     dA, dB = _diag_cost(a), _diag_cost(b)
     state = (dB.copy(), np.full(n, -1, np.int64), np.full(m, -1, np.int64), np.zeros(n))
     eps = 0.0
@@ -354,7 +258,7 @@ def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, non
         info.n_candidates = int(indices.size)
         info.n_augmentations += int(bids)
         primal, lower, bi, bj, viol, res = _auction_bound(a, b, dA, dB, state, indptr,
-                                                          indices, cost, rows, per_row)
+                                                          indices, cost, rows, per_row, tree)
         gap = max(primal - lower, 0.0)
         if gap <= max(rtol * primal, res):
             info.value = math.sqrt(primal)
@@ -379,7 +283,7 @@ def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, non
     return None
 
 
-def _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, budget):
+def _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, budget, tree=None):
     """Exact W2 by successive shortest paths (``_ssp.py``) on the candidate graph, with the
     certificate and column generation (warm rounds: rows with a new arc of negative reduced
     cost are freed, SSP re-routes them).  With ``budget`` only one round, under a work
@@ -388,6 +292,7 @@ def _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, budget):
     from ._ssp import auction_init, solve_sparse_transport
 
     n, m = a.shape[0], b.shape[0]
+    tree = _btree(b) if tree is None else tree
     dA, dB = _diag_cost(a), _diag_cost(b)
     state = (np.full(n, -1, np.int64), np.full(m, -1, np.int64), np.zeros(m),
              np.zeros(n + 1), np.zeros(m + 1), np.zeros(1, np.int64))
@@ -429,8 +334,8 @@ def _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, budget):
         info.n_candidates = int(indices.size)
         info.n_augmentations += int(n_aug)
         total = _primal_cost(a, b, mateA, mateB, dA, dB)
-        row_viol, bi, bj = _certify(a, b, piS, piT, indptr, indices, KQ0, per_row=per_row)
-        lower = _dual_bound(n, m, rows, cols, cost, dA, dB, piS, piT, row_viol)
+        row_viol, bi, bj = _certify(a, b, piS, piT, tree, per_row=per_row)
+        lower = _dual_bound(n, m, indptr, cols, cost, dA, dB, piS, piT, row_viol)
         gap = max(total - lower, 0.0)
         if gap <= rtol * total:
             info.value = math.sqrt(total)
@@ -457,19 +362,20 @@ def _w2_sparse(a, b, k=32, rtol=1e-11, max_rounds=60, per_row=16, init="auction"
     without a budget only if the auction's certificate does not close (price wars of tied
     points).  ``init="column"``: exact SSP from column reduction only."""
     rows, cols = _candidates(a, b, k)
+    tree = _btree(b)
     info = W2Info(method="sparse", value=float("nan"), lower_bound=0.0)
     if init == "auction":
-        val, exceeded = _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, True)
+        val, exceeded = _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, True, tree)
         if val is None and exceeded:
             val = _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen,
-                              nonlocal_share)
+                              nonlocal_share, tree)
             if val is None:
                 info.notes.append("auction: certificate not closed, exact SSP")
         if val is not None or not exceeded:
             if val is None:
                 info.method = "failed"
             return val, info
-    val, _ = _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, False)
+    val, _ = _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, False, tree)
     if val is None:
         info.method = "failed"
     return val, info
