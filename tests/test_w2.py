@@ -165,7 +165,7 @@ def test_auction_path_non_local_widens_and_is_exact():
     assert any("not local" in s for s in info.notes)  # the first certificate saw it
     val2, info2 = _auction_only(c, d, k=8, widen=1)  # column generation alone: same value
     assert val2 is not None and abs(val2 - ref) <= 1e-9 * ref
-    assert info2.rounds > info.rounds
+    assert info2.n_augmentations > info.n_augmentations  # widening saves bids
 
 
 def test_auction_ties_hand_over_to_ssp():
@@ -192,7 +192,7 @@ def test_auction_kernel_keeps_complementary_slackness():
     dA, dB = _diag_cost(a), _diag_cost(b)
     rows, cols = _candidates(a, b, 12)
     indptr, indices, cost, rows = _csr(n, m, rows, cols, a, b)
-    cptr, crow, ccost = _csc(m, indices, cost, rows)
+    cptr, crow, ccost = _csc(m, indptr, indices, cost)
     q, asg, own, pay = state = (dB.copy(), np.full(n, -1, np.int64), np.full(m, -1, np.int64),
                                 np.zeros(n))
     bids, eps, phases = auction(n, m, indptr, indices, cost, cptr, crow, ccost, dA, dB, state,

@@ -124,7 +124,8 @@ def certify(a, b, u, q, tree, per_row, noise):
     for j in range(q.size):
         scale = max(scale, abs(q[j]))
     for i in range(n):
-        scale = max(scale, abs(u[i]))
+        if abs(u[i]) < np.inf:
+            scale = max(scale, abs(u[i]))
     tol = 8.0 * _EPS * (scale + (np.abs(a).max() + np.abs(b).max()) ** 2)
     row_viol = np.zeros(n)
     count = np.zeros(n, np.int64)
@@ -204,7 +205,7 @@ def certify(a, b, u, q, tree, per_row, noise):
                 if size == per_row:
                     cut = min(cut, hv[0])
         if best < ui:
-            row_viol[i] = ui - best
+            row_viol[i] = ui - best  # inf for u_i = inf: nearest-neighbour use
         count[i] = size
         # heap -> most violating first (ties by column)
         vals = hv[:size].copy()

@@ -28,6 +28,7 @@ WIDEN = 4  # factor on k once the first certificate shows a non-local matching
 NONLOCAL_SHARE = 0.25  # share of violating rows that marks a matching as non-local
 AUCTION_EPS0 = 0.25  # first eps of the auction, times the largest arc cost
 AUCTION_THETA = 8.0  # eps falls by this factor per phase
+WIDEN_ROUNDS = 3  # rounds in which a non-local matching widens the graph
 AUCTION_BIDS = 400  # bid budget of one auction call, per node (80-140 used by non-local pairs)
 
 
@@ -105,31 +106,37 @@ def optimal_matching(a, b) -> tuple[float, list[tuple[int, int]]]:
     return float(value), [(int(i), int(j)) for i, j in np.asarray(matching).reshape(-1, 2)]
 
 
-def _candidates(a, b, k):
-    """Union of k-nearest-neighbour pairs A->B and B->A; CSR by A row."""
-    from scipy.spatial import cKDTree
+def _nearest(x, y, tree_y, k):
+    """The k nearest rows of ``y`` (its k-d tree ``tree_y``) to every row of ``x``, nearest
+    first (ties by index): an (len(x), k) array."""
+    from ._kdtree import certify
 
+    _, _, near = certify(x, y, np.full(x.shape[0], np.inf), np.zeros(y.shape[0]), tree_y, k,
+                         0.0)
+    return near
+
+
+def _candidates(a, b, k, trees=None):
+    """Union of k-nearest-neighbour pairs A->B and B->A; CSR by A row.  ``trees``: the
+    k-d trees of (a, b) when already built."""
     n, m = a.shape[0], b.shape[0]
+    if k >= max(n, m):  # the complete graph
+        return np.repeat(np.arange(n), m).astype(np.int64), np.tile(np.arange(m), n).astype(np.int64)
+    tree_a, tree_b = trees if trees is not None else (_btree(a), _btree(b))
     ka, kb = min(k, m), min(k, n)
-    _, ib = cKDTree(b).query(a, k=ka)
-    _, ia = cKDTree(a).query(b, k=kb)
-    ib = np.asarray(ib).reshape(n, ka)
-    ia = np.asarray(ia).reshape(m, kb)
+    ib = _nearest(a, b, tree_b, ka)
+    ia = _nearest(b, a, tree_a, kb)
     rows = np.concatenate([np.repeat(np.arange(n), ka), ia.ravel()])
     cols = np.concatenate([ib.ravel(), np.repeat(np.arange(m), kb)])
     return rows.astype(np.int64), cols.astype(np.int64)
 
 
 def _csr(n, m, rows, cols, a, b):
-    key = np.sort(rows * m + cols)
-    if key.size > 1:
-        key = key[np.concatenate([[True], key[1:] != key[:-1]])]
-    rows, cols = key // m, key % m
-    indptr = np.zeros(n + 1, np.int64)
-    np.add.at(indptr, rows + 1, 1)
-    np.cumsum(indptr, out=indptr)
-    cost = (a[rows, 0] - b[cols, 0]) ** 2 + (a[rows, 1] - b[cols, 1]) ** 2
-    return indptr, cols, cost, rows
+    """CSR candidate graph (columns ascending, no duplicates): (indptr, indices, cost, rows)."""
+    from ._graph import csr
+
+    return csr(n, np.ascontiguousarray(rows, dtype=np.int64),
+               np.ascontiguousarray(cols, dtype=np.int64), a, b)
 
 
 def _primal_cost(a, b, mateA, mateB, dA, dB):
@@ -188,13 +195,19 @@ def _dual_bound(n, m, indptr, cols, cost, dA, dB, piS, piT, row_viol):
     return dual - math.fsum(np.maximum(viol, 0.0).tolist()) - m * v_ds
 
 
-def _csc(m, indices, cost, rows):
+def _csr_add(indptr, indices, cost, rows, cols, a, b):
+    """The CSR graph with the arcs (rows, cols) added: (indptr, indices, cost, rows)."""
+    from ._graph import csr_add
+
+    return csr_add(indptr, indices, cost, np.ascontiguousarray(rows, dtype=np.int64),
+                   np.ascontiguousarray(cols, dtype=np.int64), a, b)
+
+
+def _csc(m, indptr, indices, cost):
     """Column view of the CSR candidate graph: (column pointers, rows, costs)."""
-    order = np.argsort(indices, kind="stable")
-    cptr = np.zeros(m + 1, np.int64)
-    np.add.at(cptr, indices + 1, 1)
-    np.cumsum(cptr, out=cptr)
-    return cptr, np.ascontiguousarray(rows[order]), np.ascontiguousarray(cost[order])
+    from ._graph import csc
+
+    return csc(m, indptr, indices, cost)
 
 
 def _auction_bound(a, b, dA, dB, state, indptr, indices, cost, rows, per_row, tree):
@@ -220,45 +233,51 @@ def _auction_bound(a, b, dA, dB, state, indptr, indices, cost, rows, per_row, tr
     return primal, lower, bi, bj, float(row_viol.max()) if row_viol.size else 0.0, resolution
 
 
+def _grow(n, m, a, b, graph, bi, bj):
+    indptr, indices, cost, rows = _csr_add(*graph[:3], bi, bj, a, b)
+    return (indptr, indices, cost, rows) + _csc(m, indptr, indices, cost)
+
+
 def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, nonlocal_share,
-                tree=None):
+                trees=None):
     """Exact W2 by the forward-reverse auction (``_auction.py``) with column generation:
     solve on the candidate graph to eps-optimality, certify over the complete graph, add
-    the violating arcs, rebid the rows that have them.  Returns the value, or None when
-    the certificate does not close (round-off of the prices)."""
+    the violating arcs, rebid the rows that have them.  In the first ``WIDEN_ROUNDS``
+    rounds, when more than ``nonlocal_share`` of the rows violate, the graph is widened to
+    ``widen`` x k neighbours at once and every row rebids.  Returns the value, or None when
+    the bid budget runs out (price wars of tied points) or no violating arc is left."""
     from ._auction import auction
 
     n, m = a.shape[0], b.shape[0]
-    tree = _btree(b) if tree is None else tree
+    trees = (_btree(a), _btree(b)) if trees is None else trees
+    tree = trees[1]
     dA, dB = _diag_cost(a), _diag_cost(b)
     state = (dB.copy(), np.full(n, -1, np.int64), np.full(m, -1, np.int64), np.zeros(n))
-    eps = 0.0
-    redo = np.zeros(0, np.int64)
     budget = AUCTION_BIDS * (n + m)
+    indptr, indices, cost, rows = _csr(n, m, rows, cols, a, b)
+    graph = (indptr, indices, cost, rows) + _csc(m, indptr, indices, cost)
+    redo = rows[:0]
     viol = 0.0  # largest violation found by the last certificate
     for rnd in range(1, max_rounds + 1):
-        indptr, indices, cost, rows = _csr(n, m, rows, cols, a, b)
-        cols = indices
-        cptr, crow, ccost = _csc(m, indices, cost, rows)
         if rnd == 1:
             c_top = max(float(np.max(cost)) if cost.size else 0.0, float(dA.max()),
                         float(dB.max()))
-            bids, eps, phases = auction(n, m, indptr, indices, cost, cptr, crow, ccost, dA,
-                                        dB, state, AUCTION_EPS0 * c_top, AUCTION_THETA,
-                                        0.25 * rtol, False, redo, budget)
+            bids, eps, _ = auction(n, m, *graph[:3], *graph[4:], dA, dB, state,
+                                   AUCTION_EPS0 * c_top, AUCTION_THETA, 0.25 * rtol, False,
+                                   redo, budget)
         else:
-            bids, eps, phases = auction(n, m, indptr, indices, cost, cptr, crow, ccost, dA,
-                                        dB, state, max(eps, viol / AUCTION_THETA),
-                                        AUCTION_THETA, 0.25 * rtol, True, redo, budget)
+            bids, eps, _ = auction(n, m, *graph[:3], *graph[4:], dA, dB, state,
+                                   max(eps, viol / AUCTION_THETA), AUCTION_THETA,
+                                   0.25 * rtol, True, redo, budget)
         if bids < 0:
             # price wars between (nearly) tied points: eps steps too small to settle them
             info.notes.append(f"auction round {rnd}: bid budget exceeded")
             return None
-        info.rounds += 1
-        info.n_candidates = int(indices.size)
         info.n_augmentations += int(bids)
-        primal, lower, bi, bj, viol, res = _auction_bound(a, b, dA, dB, state, indptr,
-                                                          indices, cost, rows, per_row, tree)
+        info.rounds += 1
+        info.n_candidates = int(graph[1].size)
+        primal, lower, bi, bj, viol, res = _auction_bound(a, b, dA, dB, state, *graph[:4],
+                                                          per_row, tree)
         gap = max(primal - lower, 0.0)
         if gap <= max(rtol * primal, res):
             info.value = math.sqrt(primal)
@@ -271,16 +290,19 @@ def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, non
         if bi.size == 0:
             return None
         redo = np.unique(bi)
-        rows = np.concatenate([rows, bi])
-        cols = np.concatenate([cols, bj])
-        if rnd == 1 and widen > 1 and n_bad > nonlocal_share * n and k < max(n, m):
-            k = min(widen * k, max(n, m))
-            r2, c2 = _candidates(a, b, k)
-            rows = np.concatenate([rows, r2])
-            cols = np.concatenate([cols, c2])
+        if rnd <= WIDEN_ROUNDS and widen > 1 and n_bad > nonlocal_share * n and k < max(n, m):
+            k = _wider(k, widen, n, m)
+            r2, c2 = _candidates(a, b, k, trees)
+            bi, bj = np.concatenate([bi, r2]), np.concatenate([bj, c2])
             redo = np.arange(n)
             info.notes.append(f"auction round {rnd}: not local, k -> {k}")
+        graph = _grow(n, m, a, b, graph, bi, bj)
     return None
+
+
+def _wider(k, widen, n, m):
+    k = min(widen * k, max(n, m))
+    return max(n, m) if 2 * k >= max(n, m) else k  # the complete graph: nothing to add
 
 
 def _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, budget, tree=None):
@@ -300,8 +322,8 @@ def _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, budget, tree=None
     # the work per node of local matchings grows slowly with n: ~33 touched nodes at 10^4
     # nodes, ~68 at 4 x 10^4, hence the sqrt growth of the budget
     limit = int(CR_BUDGET * (n + m) * max(1.0, math.sqrt((n + m) / 1e4))) if budget else -1
+    indptr, indices, cost, rows = _csr(n, m, rows, cols, a, b)
     for rnd in range(1, max_rounds + 1):
-        indptr, indices, cost, rows = _csr(n, m, rows, cols, a, b)
         cols = indices
         if rnd > 1:
             # new arcs may have negative reduced cost: free their rows (unmatch) and raise
@@ -345,8 +367,7 @@ def _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, budget, tree=None
         info.notes.append(f"ssp round {rnd}: gap {gap:.3g}, {np.unique(bi).size} rows violate")
         if bi.size == 0:
             break
-        rows = np.concatenate([rows, bi])
-        cols = np.concatenate([cols, bj])
+        indptr, indices, cost, rows = _csr_add(indptr, indices, cost, bi, bj, a, b)
     return None, False
 
 
@@ -361,14 +382,15 @@ def _w2_sparse(a, b, k=32, rtol=1e-11, max_rounds=60, per_row=16, init="auction"
     more than ``nonlocal_share`` of the rows violate its first certificate); exact SSP
     without a budget only if the auction's certificate does not close (price wars of tied
     points).  ``init="column"``: exact SSP from column reduction only."""
-    rows, cols = _candidates(a, b, k)
-    tree = _btree(b)
+    trees = (_btree(a), _btree(b))
+    tree = trees[1]
+    rows, cols = _candidates(a, b, k, trees)
     info = W2Info(method="sparse", value=float("nan"), lower_bound=0.0)
     if init == "auction":
         val, exceeded = _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, True, tree)
         if val is None and exceeded:
             val = _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen,
-                              nonlocal_share, tree)
+                              nonlocal_share, trees)
             if val is None:
                 info.notes.append("auction: certificate not closed, exact SSP")
         if val is not None or not exceeded:
