@@ -207,3 +207,40 @@ def test_auction_kernel_keeps_complementary_slackness():
     assert np.allclose(q[free], dB[free], rtol=0, atol=1e-12)
     matched = asg < m
     assert np.all(own[asg[matched]] == np.flatnonzero(matched))  # one person per B point
+
+
+def test_nearest_neighbours_match_brute_force():
+    """k nearest B points of every A point from the k-d tree, nearest first, ties by index."""
+    from packings.topology.distances import _btree, _nearest
+
+    rng = np.random.default_rng(11)
+    a = rng.random((200, 2))
+    b = np.round(rng.random((300, 2)), 1)  # many tied distances
+    near = _nearest(a, b, _btree(b), 7)
+    d2 = ((a[:, None, :] - b[None, :, :]) ** 2).sum(-1)
+    for i in range(len(a)):
+        want = np.lexsort((np.arange(len(b)), d2[i]))[:7]
+        assert near[i].tolist() == want.tolist()
+
+
+def test_scaled_line_of_never_dying_points_is_exact():
+    """Most points on the line death = 0, every birth x 1.15 in the second frame (the
+    change of scale of an event): optimal partners are many ranks away, W2 is still POT's,
+    and the line arcs join the points of equal quantile."""
+    from packings.topology.distances import _line_arcs
+
+    rng = np.random.default_rng(12)
+    a = random_diagram(rng, 900)
+    a[rng.random(len(a)) < 0.6, 1] = 0.0
+    b = a * np.array([1.15, 1.0]) * np.exp(0.01 * rng.standard_normal(a.shape))
+    b[a[:, 1] == 0.0, 1] = 0.0
+    val, info = T.wasserstein(a, b, return_info=True)
+    ref = pot_w2(a, b)
+    assert info.method == "sparse" and abs(val - ref) <= 1e-9 * ref, info.notes
+    rows, cols = _line_arcs(a, b, 2)
+    la, lb = np.flatnonzero(a[:, 1] == 0), np.flatnonzero(b[:, 1] == 0)
+    ra = la[np.argsort(a[la, 0], kind="stable")]
+    rb = lb[np.argsort(b[lb, 0], kind="stable")]
+    arcs = set(zip(rows.tolist(), cols.tolist(), strict=True))
+    assert all((i, j) in arcs for i, j in zip(ra, rb, strict=True))  # same size: same rank
+    assert rows.size <= 2 * 5 * la.size

@@ -29,6 +29,7 @@ NONLOCAL_SHARE = 0.25  # share of violating rows that marks a matching as non-lo
 AUCTION_EPS0 = 0.25  # first eps of the auction, times the largest arc cost
 AUCTION_THETA = 8.0  # eps falls by this factor per phase
 WIDEN_ROUNDS = 3  # rounds in which a non-local matching widens the graph
+LINE_RANKS = 4  # never-dying points joined to those within 4 ranks of their quantile
 AUCTION_BIDS = 400  # bid budget of one auction call, per node (80-140 used by non-local pairs)
 
 
@@ -129,6 +130,29 @@ def _candidates(a, b, k, trees=None):
     rows = np.concatenate([np.repeat(np.arange(n), ka), ia.ravel()])
     cols = np.concatenate([ib.ravel(), np.repeat(np.arange(m), kb)])
     return rows.astype(np.int64), cols.astype(np.int64)
+
+
+def _line_arcs(a, b, h):
+    """Arcs between the never-dying points (death 0) of the two diagrams whose ranks on that
+    line (by birth) are within ``h`` of the same quantile, both ways.  On the line a change
+    of scale (every force x 1.2 after an event) moves every optimal partner by many ranks,
+    out of reach of the nearest neighbours."""
+    ia = np.flatnonzero(a[:, 1] == 0.0)
+    jb = np.flatnonzero(b[:, 1] == 0.0)
+    if ia.size < 2 or jb.size < 2:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    ia = ia[np.argsort(a[ia, 0], kind="stable")]
+    jb = jb[np.argsort(b[jb, 0], kind="stable")]
+    out_r, out_c = [], []
+    for x, y, flip in ((ia, jb, False), (jb, ia, True)):
+        centre = np.rint(np.arange(x.size) * (y.size - 1) / (x.size - 1)).astype(np.int64)
+        off = np.arange(-h, h + 1)
+        rk = np.clip(centre[:, None] + off[None, :], 0, y.size - 1)
+        src = np.repeat(x, off.size)
+        dst = y[rk.ravel()]
+        out_r.append(dst if flip else src)
+        out_c.append(src if flip else dst)
+    return np.concatenate(out_r).astype(np.int64), np.concatenate(out_c).astype(np.int64)
 
 
 def _csr(n, m, rows, cols, a, b):
@@ -239,7 +263,7 @@ def _grow(n, m, a, b, graph, bi, bj):
 
 
 def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, nonlocal_share,
-                trees=None):
+                tree=None):
     """Exact W2 by the forward-reverse auction (``_auction.py``) with column generation:
     solve on the candidate graph to eps-optimality, certify over the complete graph, add
     the violating arcs, rebid the rows that have them.  In the first ``WIDEN_ROUNDS``
@@ -249,8 +273,7 @@ def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, non
     from ._auction import auction
 
     n, m = a.shape[0], b.shape[0]
-    trees = (_btree(a), _btree(b)) if trees is None else trees
-    tree = trees[1]
+    tree = _btree(b) if tree is None else tree
     dA, dB = _diag_cost(a), _diag_cost(b)
     state = (dB.copy(), np.full(n, -1, np.int64), np.full(m, -1, np.int64), np.zeros(n))
     budget = AUCTION_BIDS * (n + m)
@@ -292,12 +315,22 @@ def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, non
         redo = np.unique(bi)
         if rnd <= WIDEN_ROUNDS and widen > 1 and n_bad > nonlocal_share * n and k < max(n, m):
             k = _wider(k, widen, n, m)
-            r2, c2 = _candidates(a, b, k, trees)
+            r2, c2 = _widened(a, b, k, tree)
             bi, bj = np.concatenate([bi, r2]), np.concatenate([bj, c2])
             redo = np.arange(n)
             info.notes.append(f"auction round {rnd}: not local, k -> {k}")
         graph = _grow(n, m, a, b, graph, bi, bj)
     return None
+
+
+def _widened(a, b, k, tree_b):
+    """Arcs from every A point to its k nearest B points (the complete graph for k >= n, m):
+    the B side of a non-local matching is served by the certificate's arcs."""
+    n, m = a.shape[0], b.shape[0]
+    if k >= max(n, m):
+        return _candidates(a, b, k)
+    k = min(k, m)
+    return np.repeat(np.arange(n), k).astype(np.int64), _nearest(a, b, tree_b, k).ravel()
 
 
 def _wider(k, widen, n, m):
@@ -320,8 +353,11 @@ def _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, budget, tree=None
              np.zeros(n + 1), np.zeros(m + 1), np.zeros(1, np.int64))
     mateA, mateB, costB, piS, piT, _ = state
     # the work per node of local matchings grows slowly with n: ~33 touched nodes at 10^4
-    # nodes, ~68 at 4 x 10^4, hence the sqrt growth of the budget
-    limit = int(CR_BUDGET * (n + m) * max(1.0, math.sqrt((n + m) / 1e4))) if budget else -1
+    # nodes, ~68 at 4 x 10^4, hence the sqrt growth of the budget; below 10^4 nodes the
+    # auction costs little more than SSP even for a local matching (5000 consecutive points:
+    # 0.18 s both), so the budget shrinks in proportion and SSP keeps only clear cases
+    size = (n + m) / 1e4
+    limit = int(CR_BUDGET * (n + m) * (math.sqrt(size) if size > 1 else size)) if budget else -1
     indptr, indices, cost, rows = _csr(n, m, rows, cols, a, b)
     for rnd in range(1, max_rounds + 1):
         cols = indices
@@ -385,12 +421,14 @@ def _w2_sparse(a, b, k=32, rtol=1e-11, max_rounds=60, per_row=16, init="auction"
     trees = (_btree(a), _btree(b))
     tree = trees[1]
     rows, cols = _candidates(a, b, k, trees)
+    r2, c2 = _line_arcs(a, b, LINE_RANKS)
+    rows, cols = np.concatenate([rows, r2]), np.concatenate([cols, c2])
     info = W2Info(method="sparse", value=float("nan"), lower_bound=0.0)
     if init == "auction":
         val, exceeded = _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, True, tree)
         if val is None and exceeded:
             val = _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen,
-                              nonlocal_share, trees)
+                              nonlocal_share, tree)
             if val is None:
                 info.notes.append("auction: certificate not closed, exact SSP")
         if val is not None or not exceeded:
