@@ -25,7 +25,7 @@ __all__ = ["wasserstein", "bottleneck", "W2Info"]
 _EPS = np.finfo(np.float64).eps
 CR_BUDGET = 40  # column-reduction SSP work budget, in touched nodes per node
 WIDEN = 4  # factor on k once the first certificate shows a non-local matching
-NONLOCAL_SHARE = 0.25  # share of violating rows that marks a matching as non-local
+NONLOCAL_SHARE = 0.1  # share of violating rows that marks a matching as non-local
 AUCTION_EPS0 = 0.25  # first eps of the auction, times the largest arc cost
 AUCTION_THETA = 8.0  # eps falls by this factor per phase
 WIDEN_ROUNDS = 3  # rounds in which a non-local matching widens the graph
@@ -263,17 +263,18 @@ def _grow(n, m, a, b, graph, bi, bj):
 
 
 def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, nonlocal_share,
-                tree=None):
+                trees=None):
     """Exact W2 by the forward-reverse auction (``_auction.py``) with column generation:
     solve on the candidate graph to eps-optimality, certify over the complete graph, add
     the violating arcs, rebid the rows that have them.  In the first ``WIDEN_ROUNDS``
     rounds, when more than ``nonlocal_share`` of the rows violate, the graph is widened to
-    ``widen`` x k neighbours at once and every row rebids.  Returns the value, or None when
+    ``widen`` x k neighbours (both ways) at once and every row rebids.  Returns the value, or None when
     the bid budget runs out (price wars of tied points) or no violating arc is left."""
     from ._auction import auction
 
     n, m = a.shape[0], b.shape[0]
-    tree = _btree(b) if tree is None else tree
+    trees = (_btree(a), _btree(b)) if trees is None else trees
+    tree = trees[1]
     dA, dB = _diag_cost(a), _diag_cost(b)
     state = (dB.copy(), np.full(n, -1, np.int64), np.full(m, -1, np.int64), np.zeros(n))
     budget = AUCTION_BIDS * (n + m)
@@ -315,22 +316,12 @@ def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, non
         redo = np.unique(bi)
         if rnd <= WIDEN_ROUNDS and widen > 1 and n_bad > nonlocal_share * n and k < max(n, m):
             k = _wider(k, widen, n, m)
-            r2, c2 = _widened(a, b, k, tree)
+            r2, c2 = _candidates(a, b, k, trees)
             bi, bj = np.concatenate([bi, r2]), np.concatenate([bj, c2])
             redo = np.arange(n)
             info.notes.append(f"auction round {rnd}: not local, k -> {k}")
         graph = _grow(n, m, a, b, graph, bi, bj)
     return None
-
-
-def _widened(a, b, k, tree_b):
-    """Arcs from every A point to its k nearest B points (the complete graph for k >= n, m):
-    the B side of a non-local matching is served by the certificate's arcs."""
-    n, m = a.shape[0], b.shape[0]
-    if k >= max(n, m):
-        return _candidates(a, b, k)
-    k = min(k, m)
-    return np.repeat(np.arange(n), k).astype(np.int64), _nearest(a, b, tree_b, k).ravel()
 
 
 def _wider(k, widen, n, m):
@@ -428,7 +419,7 @@ def _w2_sparse(a, b, k=32, rtol=1e-11, max_rounds=60, per_row=16, init="auction"
         val, exceeded = _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, True, tree)
         if val is None and exceeded:
             val = _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen,
-                              nonlocal_share, tree)
+                              nonlocal_share, trees)
             if val is None:
                 info.notes.append("auction: certificate not closed, exact SSP")
         if val is not None or not exceeded:
