@@ -30,7 +30,7 @@ AUCTION_EPS0 = 0.25  # first eps of the auction, times the largest arc cost
 AUCTION_THETA = 8.0  # eps falls by this factor per phase
 WIDEN_ROUNDS = 3  # rounds in which a non-local matching widens the graph
 LINE_RANKS = 4  # never-dying points joined to those within 4 ranks of their quantile
-AUCTION_BIDS = 400  # bid budget of one auction call, per node (80-140 used by non-local pairs)
+AUCTION_BIDS = 400  # bid budget of one auction call, per node
 
 
 def _as_diagram(a) -> np.ndarray:
