@@ -244,3 +244,92 @@ def test_scaled_line_of_never_dying_points_is_exact():
     arcs = set(zip(rows.tolist(), cols.tolist(), strict=True))
     assert all((i, j) in arcs for i, j in zip(ra, rb, strict=True))  # same size: same rank
     assert rows.size <= 2 * 5 * la.size
+
+
+def _threads(n):
+    import numba
+
+    if numba.config.NUMBA_NUM_THREADS < n:
+        pytest.skip(f"needs {n} Numba threads")
+    numba.set_num_threads(n)
+
+
+@pytest.fixture
+def restore_threads():
+    import numba
+
+    before = numba.get_num_threads()
+    yield
+    numba.set_num_threads(before)
+
+
+def test_certificate_same_for_any_thread_count(restore_threads):
+    rng = np.random.default_rng(3)
+    a, b = random_diagram(rng, 3000), random_diagram(rng, 2900)
+    piS = np.zeros(a.shape[0] + 1)
+    piT = np.concatenate([0.5 * (b[:, 0] - b[:, 1]) ** 2 - 0.1 * rng.random(b.shape[0]), [0.0]])
+    from packings.topology.distances import _btree
+
+    tree, out = _btree(b), []
+    for n_threads in (1, 2):
+        _threads(n_threads)
+        out.append(_certify(a, b, piS, piT, tree, per_row=16))
+    for x, y in zip(*out, strict=True):
+        assert np.array_equal(x, y)
+    assert out[0][1].size > 0  # the test sees violations
+
+
+def test_solver_race_gives_the_sequential_result(monkeypatch, restore_threads):
+    """With two threads the auction starts beside SSP (here from any size): the same value
+    and the same record as one thread, for a local pair (SSP's result) and a non-local one
+    (the auction's)."""
+    from packings.topology import distances as D
+    from packings.topology.synthetic import perturb_network
+
+    monkeypatch.setattr(D, "RACE_NODES", 0)
+    i, j, fn, _ = _net(4000, 21)
+    a = T.diagrams(i, j, fn)[1]
+    near = T.diagrams(*perturb_network(i, j, fn, rel=0.001, n_change=2, seed=22)[:3])[1]
+    far = T.diagrams(*_net(4000, 23)[:3])[1]
+    paths = []
+    for b in (near, far):
+        runs = []
+        for n_threads in (1, 2):
+            _threads(n_threads)
+            runs.append(T.wasserstein(a, b, method="sparse", return_info=True))
+        (v1, i1), (v2, i2) = runs
+        assert v1 == v2 and i1.notes == i2.notes and i1.rounds == i2.rounds
+        assert i1.gap_bound <= 1e-11 * v1**2  # certified exact
+        paths.append(any("work budget" in s for s in i1.notes))
+    assert paths == [False, True]  # SSP won the first race, the auction the second
+
+
+def test_solver_race_reraises_auction_errors(monkeypatch, restore_threads):
+    from packings.topology import distances as D
+
+    def broken(*args, **kw):
+        raise RuntimeError("auction failed")
+
+    monkeypatch.setattr(D, "RACE_NODES", 0)
+    monkeypatch.setattr(D, "_w2_auction", broken)
+    _threads(2)
+    a = T.diagrams(*_net(2500, 23)[:3])[1]
+    b = T.diagrams(*_net(2500, 24)[:3])[1]
+    with pytest.raises(RuntimeError, match="auction failed"):
+        T.wasserstein(a, b, method="sparse")
+
+
+def test_auction_kernel_stops_on_request():
+    from packings.topology._auction import auction
+    from packings.topology.distances import _candidates, _csc, _csr, _diag_cost
+
+    rng = np.random.default_rng(5)
+    a, b = random_diagram(rng, 200), random_diagram(rng, 180)
+    n, m = len(a), len(b)
+    dA, dB = _diag_cost(a), _diag_cost(b)
+    indptr, indices, cost, _ = _csr(n, m, *_candidates(a, b, 8), a, b)
+    state = (dB.copy(), np.full(n, -1, np.int64), np.full(m, -1, np.int64), np.zeros(n))
+    bids, _, phases = auction(n, m, indptr, indices, cost, *_csc(m, indptr, indices, cost), dA,
+                              dB, state, 0.25 * dA.max(), 8.0, 1e-12, False,
+                              np.zeros(0, np.int64), 10**7, np.ones(1, np.int8))
+    assert bids == -2 and phases == 0

@@ -2,9 +2,12 @@
 
 import sys
 
+import numba
+
 from packings.analysis.runs import topology_of_run
 
 sm = snakemake  # noqa: F821
+numba.set_num_threads(min(sm.threads, numba.config.NUMBA_NUM_THREADS))  # the rule's share
 flag = sm.params.config["topology"]["complex"] == "flag"
 distance = sm.params.config["topology"]["distance"]
 with open(sm.log[0], "w") as log:

@@ -7,7 +7,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def csr(n, rows, cols, a, b):
     """CSR of the arcs (rows[e], cols[e]) without duplicates, with their costs
     |a_i - b_j|^2.  Returns (indptr, indices, cost, row of every arc)."""
@@ -46,7 +46,7 @@ def csr(n, rows, cols, a, b):
     return indptr, indices, cost, arc_row
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def csc(m, indptr, indices, cost):
     """Column view of a CSR graph: (column pointers, rows ascending, costs)."""
     cptr = np.zeros(m + 1, np.int64)
@@ -66,7 +66,7 @@ def csc(m, indptr, indices, cost):
     return cptr, crow, ccost
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def csr_add(indptr, indices, cost, rows, cols, a, b):
     """The CSR graph with the arcs (rows[e], cols[e]) added (duplicates dropped): a merge of
     every row's sorted columns with its sorted new ones, O(arcs + new log new).  Returns

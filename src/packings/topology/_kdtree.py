@@ -16,13 +16,13 @@ call (O(m)).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 LEAF = 8
 _EPS = 2.220446049250313e-16
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def build_tree(x, leaf):
     """k-d tree over the rows of ``x`` (m, 2): median splits along the wider side.
 
@@ -81,7 +81,7 @@ def build_tree(x, leaf):
     return perm, start[:count], end[:count], left[:count], box[:count]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _subtree_max(perm, start, end, left, q):
     nn = start.size
     qmax = np.empty(nn)
@@ -96,27 +96,116 @@ def _subtree_max(perm, start, end, left, q):
     return qmax
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _bound(ax, ay, box, t, qmax):
     dx = max(box[t, 0] - ax, 0.0, ax - box[t, 1])
     dy = max(box[t, 2] - ay, 0.0, ay - box[t, 3])
     return dx * dx + dy * dy - qmax[t]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _worse(v1, j1, v2, j2):
     """(v1, j1) comes after (v2, j2) in the order (value, column)."""
     return v1 > v2 or (v1 == v2 and j1 > j2)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
+def _sift_down(hv, hj, size, k, v, j):
+    """Put (v, j) at position k of the max-heap hv[:size] (order: value, then column) and
+    sift it down."""
+    while True:
+        ch = 2 * k + 1
+        if ch >= size:
+            break
+        if ch + 1 < size and _worse(hv[ch + 1], hj[ch + 1], hv[ch], hj[ch]):
+            ch += 1
+        if not _worse(hv[ch], hj[ch], v, j):
+            break
+        hv[k] = hv[ch]
+        hj[k] = hj[ch]
+        k = ch
+    hv[k] = v
+    hj[k] = j
+
+
+@njit(cache=True, nogil=True)
+def _row(i, a, b, u, q, box, perm, start, end, left, qmax, per_row, noise, tol, row_viol,
+         count, cols, hv, hj, stack, slb):
+    """The branch-and-bound query of row i (see ``certify``)."""
+    ax = a[i, 0]
+    ay = a[i, 1]
+    ui = u[i]
+    report = ui - noise
+    cut = ui
+    best = np.inf
+    size = 0
+    ns = 1
+    stack[0] = 0
+    slb[0] = _bound(ax, ay, box, 0, qmax)
+    while ns > 0:
+        ns -= 1
+        t = stack[ns]
+        if slb[ns] >= cut + tol:
+            continue
+        c = left[t]
+        if c >= 0:
+            l0 = _bound(ax, ay, box, c, qmax)
+            l1 = _bound(ax, ay, box, c + 1, qmax)
+            near, far = (c, c + 1) if l0 <= l1 else (c + 1, c)
+            stack[ns] = far
+            slb[ns] = max(l0, l1)
+            stack[ns + 1] = near
+            slb[ns + 1] = min(l0, l1)
+            ns += 2
+            continue
+        for p in range(start[t], end[t]):
+            j = perm[p]
+            dx = ax - b[j, 0]
+            dy = ay - b[j, 1]
+            v = dx * dx + dy * dy - q[j]
+            best = min(best, v)
+            if v >= report or per_row == 0:
+                continue
+            if size < per_row:
+                k = size  # sift up
+                size += 1
+                while k > 0:
+                    par = (k - 1) // 2
+                    if not _worse(v, j, hv[par], hj[par]):
+                        break
+                    hv[k] = hv[par]
+                    hj[k] = hj[par]
+                    k = par
+                hv[k] = v
+                hj[k] = j
+            elif _worse(hv[0], hj[0], v, j):
+                _sift_down(hv, hj, size, 0, v, j)  # replace the root
+            if size == per_row:
+                cut = min(cut, hv[0])
+    if best < ui:
+        row_viol[i] = ui - best  # inf for u_i = inf: nearest-neighbour use
+    count[i] = size
+    # heap sort in place: most violating first (ties by column)
+    for last in range(size - 1, 0, -1):
+        v, j = hv[last], hj[last]
+        hv[last], hj[last] = hv[0], hj[0]
+        _sift_down(hv, hj, last, 0, v, j)
+    for r in range(size):
+        cols[i, r] = hj[r]
+
+
+ROWS_PER_TASK = 256
+
+
+@njit(cache=True, parallel=True, nogil=True)
 def certify(a, b, u, q, tree, per_row, noise):
     """Violations of ``|a_i - b_j|^2 - q_j >= u_i`` over all (i, j).
 
     Returns (row_viol, count, cols): ``row_viol[i] = max(0, u_i - min_j(...))`` (exact up
     to round-off of the bounds), and for row i its ``count[i] <= per_row`` most violating
     columns ``cols[i, :count[i]]`` (violation above ``noise``), most violating first (ties
-    by column)."""
+    by column).  Rows are independent: blocks of them run on Numba's threads, with the
+    same result for any thread count."""
     perm, start, end, left, box = tree
     n = a.shape[0]
     qmax = _subtree_max(perm, start, end, left, q)
@@ -130,88 +219,13 @@ def certify(a, b, u, q, tree, per_row, noise):
     row_viol = np.zeros(n)
     count = np.zeros(n, np.int64)
     cols = np.empty((n, max(per_row, 1)), np.int64)
-    hv = np.empty(max(per_row, 1))  # binary max-heap of the held (value, column)
-    hj = np.empty(max(per_row, 1), np.int64)
-    stack = np.empty(start.size, np.int64)
-    slb = np.empty(start.size)
-    for i in range(n):
-        ax = a[i, 0]
-        ay = a[i, 1]
-        ui = u[i]
-        report = ui - noise
-        cut = ui
-        best = np.inf
-        size = 0
-        ns = 1
-        stack[0] = 0
-        slb[0] = _bound(ax, ay, box, 0, qmax)
-        while ns > 0:
-            ns -= 1
-            t = stack[ns]
-            if slb[ns] >= cut + tol:
-                continue
-            c = left[t]
-            if c >= 0:
-                l0 = _bound(ax, ay, box, c, qmax)
-                l1 = _bound(ax, ay, box, c + 1, qmax)
-                if l0 <= l1:
-                    stack[ns] = c + 1
-                    slb[ns] = l1
-                    stack[ns + 1] = c
-                    slb[ns + 1] = l0
-                else:
-                    stack[ns] = c
-                    slb[ns] = l0
-                    stack[ns + 1] = c + 1
-                    slb[ns + 1] = l1
-                ns += 2
-                continue
-            for p in range(start[t], end[t]):
-                j = perm[p]
-                dx = ax - b[j, 0]
-                dy = ay - b[j, 1]
-                v = dx * dx + dy * dy - q[j]
-                if v < best:
-                    best = v
-                if v >= report or per_row == 0:
-                    continue
-                if size < per_row:
-                    k = size  # sift up
-                    size += 1
-                    while k > 0:
-                        par = (k - 1) // 2
-                        if not _worse(v, j, hv[par], hj[par]):
-                            break
-                        hv[k] = hv[par]
-                        hj[k] = hj[par]
-                        k = par
-                    hv[k] = v
-                    hj[k] = j
-                elif _worse(hv[0], hj[0], v, j):
-                    k = 0  # replace the root, sift down
-                    while True:
-                        ch = 2 * k + 1
-                        if ch >= size:
-                            break
-                        if ch + 1 < size and _worse(hv[ch + 1], hj[ch + 1], hv[ch], hj[ch]):
-                            ch += 1
-                        if not _worse(hv[ch], hj[ch], v, j):
-                            break
-                        hv[k] = hv[ch]
-                        hj[k] = hj[ch]
-                        k = ch
-                    hv[k] = v
-                    hj[k] = j
-                if size == per_row:
-                    cut = min(cut, hv[0])
-        if best < ui:
-            row_viol[i] = ui - best  # inf for u_i = inf: nearest-neighbour use
-        count[i] = size
-        # heap -> most violating first (ties by column)
-        vals = hv[:size].copy()
-        js = hj[:size].copy()
-        order = np.argsort(js, kind="mergesort")
-        order = order[np.argsort(vals[order], kind="mergesort")]
-        for r in range(size):
-            cols[i, r] = js[order[r]]
+    tasks = (n + ROWS_PER_TASK - 1) // ROWS_PER_TASK
+    for task in prange(tasks):
+        hv = np.empty(max(per_row, 1))  # binary max-heap of the held (value, column)
+        hj = np.empty(max(per_row, 1), np.int64)
+        stack = np.empty(start.size, np.int64)
+        slb = np.empty(start.size)
+        for i in range(task * ROWS_PER_TASK, min(n, (task + 1) * ROWS_PER_TASK)):
+            _row(i, a, b, u, q, box, perm, start, end, left, qmax, per_row, noise, tol,
+                 row_viol, count, cols, hv, hj, stack, slb)
     return row_viol, count, cols

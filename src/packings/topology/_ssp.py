@@ -69,7 +69,7 @@ def _hpop(hk, hv, size):
     return key, val, size
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _column_reduction(n, m, indptr, indices, cost, dB, mateA, mateB, costB, piS, piT, fbox):
     """Initial flow and duals: piT[v] = the cheapest incoming arc, assigned if its source is
     free."""
@@ -123,7 +123,7 @@ def _ih_swap(hk, hn, hpos, p, q):
     hpos[hn[q]] = q
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _ih_fix(hk, hn, hpos, size, p):
     """Restore the heap order around position p (key changed either way)."""
     while p > 0:
@@ -144,7 +144,7 @@ def _ih_fix(hk, hn, hpos, size, p):
         p = c
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _ih_set(hk, hn, hpos, sizebox, node, key):
     """Insert node with key, or change its key."""
     p = hpos[node]
@@ -157,7 +157,7 @@ def _ih_set(hk, hn, hpos, sizebox, node, key):
     _ih_fix(hk, hn, hpos, sizebox[0], p)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _ih_remove(hk, hn, hpos, sizebox, node):
     p = hpos[node]
     if p < 0:
@@ -172,7 +172,7 @@ def _ih_remove(hk, hn, hpos, sizebox, node):
         _ih_fix(hk, hn, hpos, last, p)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _shortest_path(s, n, m, nS, indptr, indices, cost, dA, dB, mateA, mateB, costB, piS, piT,
                    f, defT, dS, dT, finS, finT, predS, predT, predC, touched, hk, hv,
                    bk, bn, bsize, ak, an, asize):
@@ -325,7 +325,7 @@ def _shortest_path(s, n, m, nS, indptr, indices, cost, dA, dB, mateA, mateB, cos
     return target, D, nt
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm, budget=-1):
     """Solve on the candidate graph.  ``state = (mateA, mateB, costB, piS, piT, fbox)``
     is updated in place; with ``warm`` it must hold a flow that satisfies the reduced-cost
@@ -462,7 +462,7 @@ def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm, bud
     return n_aug, f, work
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def row_violation(n, indptr, indices, cost, piS, piT):
     """max(0, -min reduced cost c_ij + piS_i - piT_j) over the arcs of every row."""
     viol = np.zeros(n)
@@ -474,7 +474,7 @@ def row_violation(n, indptr, indices, cost, piS, piT):
     return viol
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def auction_init(n, m, indptr, indices, cost, dA, dB, state, eps0, epsf, theta, max_bids,
                  warm=False):
     """Warm start for ``solve_sparse_transport``: forward auction with epsilon-scaling on

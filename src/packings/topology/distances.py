@@ -16,6 +16,7 @@ convention) and are treated as ordinary points here.
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -31,6 +32,11 @@ AUCTION_THETA = 8.0  # eps falls by this factor per phase
 WIDEN_ROUNDS = 3  # rounds in which a non-local matching widens the graph
 LINE_RANKS = 4  # never-dying points joined to those within 4 ranks of their quantile
 AUCTION_BIDS = 400  # bid budget of one auction call, per node
+RACE_NODES = 4000  # from this many points on, the auction starts beside SSP (2+ threads)
+
+# Numba's default (workqueue) threading layer must not enter parallel kernels from two
+# threads at once; the solvers' race (`_ssp_or_auction`) would otherwise do so.
+_PARALLEL = threading.Lock()
 
 
 def _as_diagram(a) -> np.ndarray:
@@ -112,8 +118,9 @@ def _nearest(x, y, tree_y, k):
     first (ties by index): an (len(x), k) array."""
     from ._kdtree import certify
 
-    _, _, near = certify(x, y, np.full(x.shape[0], np.inf), np.zeros(y.shape[0]), tree_y, k,
-                         0.0)
+    with _PARALLEL:
+        _, _, near = certify(x, y, np.full(x.shape[0], np.inf), np.zeros(y.shape[0]), tree_y,
+                             k, 0.0)
     return near
 
 
@@ -189,8 +196,9 @@ def _certify(a, b, piS, piT, tree, per_row=None):
     q = np.ascontiguousarray(piT[:m])
     scale = 1.0 + 2.0 * float(np.abs(q).max()) + float(np.abs(u).max())
     scale += (float(np.max(np.abs(a))) + float(np.max(np.abs(b)))) ** 2
-    row_viol, count, cols = certify(a, b, u, q, tree, m if per_row is None else per_row,
-                                    1e-12 * scale)
+    with _PARALLEL:
+        row_viol, count, cols = certify(a, b, u, q, tree, m if per_row is None else per_row,
+                                        1e-12 * scale)
     held = np.arange(cols.shape[1])[None, :] < count[:, None]
     bi = np.nonzero(held)[0].astype(np.int64)
     return row_viol, bi, cols[held]
@@ -263,7 +271,7 @@ def _grow(n, m, a, b, graph, bi, bj):
 
 
 def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, nonlocal_share,
-                trees=None):
+                trees=None, stop=None):
     """Exact W2 by the forward-reverse auction (``_auction.py``) with column generation:
     solve on the candidate graph to eps-optimality, certify over the complete graph, add
     the violating arcs, rebid the rows that have them.  In the first ``WIDEN_ROUNDS``
@@ -288,11 +296,13 @@ def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, non
                         float(dB.max()))
             bids, eps, _ = auction(n, m, *graph[:3], *graph[4:], dA, dB, state,
                                    AUCTION_EPS0 * c_top, AUCTION_THETA, 0.25 * rtol, False,
-                                   redo, budget)
+                                   redo, budget, stop)
         else:
             bids, eps, _ = auction(n, m, *graph[:3], *graph[4:], dA, dB, state,
                                    max(eps, viol / AUCTION_THETA), AUCTION_THETA,
-                                   0.25 * rtol, True, redo, budget)
+                                   0.25 * rtol, True, redo, budget, stop)
+        if bids == -2:
+            return None  # stopped: SSP solved it
         if bids < 0:
             # price wars between (nearly) tied points: eps steps too small to settle them
             info.notes.append(f"auction round {rnd}: bid budget exceeded")
@@ -398,6 +408,58 @@ def _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, budget, tree=None
     return None, False
 
 
+def _ssp_or_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen,
+                    nonlocal_share, trees):
+    """SSP under the work budget of a local matching; where that runs out, the auction.
+    Returns (value or None, whether the budget ran out).  With two or more Numba threads
+    and at least ``RACE_NODES`` points the auction starts at once on a second thread and is
+    stopped if SSP succeeds: the same value (SSP's whenever its budget holds), without the
+    wait for a failing SSP attempt."""
+    import numba
+
+    def auction(inf, stop=None):
+        return _w2_auction(a, b, rows, cols, inf, k, rtol, max_rounds, per_row, widen,
+                           nonlocal_share, trees, stop)
+
+    if numba.get_num_threads() < 2 or a.shape[0] + b.shape[0] < RACE_NODES:
+        val, exceeded = _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, True,
+                                trees[1])
+        if val is None and exceeded:
+            val = auction(info)
+        return val, exceeded
+    stop = np.zeros(1, np.int8)
+    side = W2Info(method="sparse", value=float("nan"), lower_bound=0.0)
+    out = {}
+
+    def run():
+        try:
+            out["value"] = auction(side, stop)
+        except BaseException as exc:  # re-raised in the calling thread
+            out["error"] = exc
+
+    worker = threading.Thread(target=run, name="w2-auction", daemon=True)
+    worker.start()
+    val, exceeded = None, False
+    try:
+        val, exceeded = _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, True,
+                                trees[1])
+    finally:
+        if not (val is None and exceeded):
+            stop[0] = 1
+        worker.join()
+    if not (val is None and exceeded):
+        return val, exceeded
+    if "error" in out:
+        raise out["error"]
+    info.rounds += side.rounds
+    info.n_augmentations += side.n_augmentations
+    info.n_candidates = side.n_candidates or info.n_candidates
+    info.notes.extend(side.notes)
+    if out["value"] is not None:
+        info.value, info.gap_bound, info.lower_bound = side.value, side.gap_bound, side.lower_bound
+    return out["value"], exceeded
+
+
 def _w2_sparse(a, b, k=32, rtol=1e-11, max_rounds=60, per_row=16, init="auction",
                widen=WIDEN, nonlocal_share=NONLOCAL_SHARE):
     """Sparse exact W2 with dual certificate (column generation).  Returns (value, W2Info)
@@ -416,12 +478,10 @@ def _w2_sparse(a, b, k=32, rtol=1e-11, max_rounds=60, per_row=16, init="auction"
     rows, cols = np.concatenate([rows, r2]), np.concatenate([cols, c2])
     info = W2Info(method="sparse", value=float("nan"), lower_bound=0.0)
     if init == "auction":
-        val, exceeded = _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, True, tree)
+        val, exceeded = _ssp_or_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row,
+                                        widen, nonlocal_share, trees)
         if val is None and exceeded:
-            val = _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen,
-                              nonlocal_share, trees)
-            if val is None:
-                info.notes.append("auction: certificate not closed, exact SSP")
+            info.notes.append("auction: certificate not closed, exact SSP")
         if val is not None or not exceeded:
             if val is None:
                 info.method = "failed"
