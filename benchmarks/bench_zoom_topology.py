@@ -13,6 +13,7 @@ import re
 import time
 from pathlib import Path
 
+import numba
 import numpy as np
 
 from packings.analysis.runs import topology_of_run
@@ -24,6 +25,7 @@ def main():
     ap.add_argument("results", type=Path)
     ap.add_argument("--rate", default="1e-06")
     args = ap.parse_args()
+    numba.set_num_threads(1)  # as the workflow's topology rule (threads: 1)
     runs = sorted((args.results / "sim").glob(f"zoom_mu*_rate{args.rate}.h5"),
                   key=lambda p: float(re.search(r"mu([0-9.e+-]+)_rate", p.name).group(1)))
     dist.wasserstein(np.array([[1.0, 0.0], [0.5, 0.2]]), np.array([[0.9, 0.0]]),

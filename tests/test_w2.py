@@ -162,7 +162,7 @@ def test_auction_path_non_local_widens_and_is_exact():
     ref = pot_w2(c, d)
     val, info = _auction_only(c, d, k=8, nonlocal_share=0.05)
     assert val is not None and abs(val - ref) <= 1e-9 * ref, info.notes
-    assert any("not local" in s for s in info.notes)  # the first certificate saw it
+    assert any("not local at eps" in s for s in info.notes)  # seen part-way through round 1
     val2, info2 = _auction_only(c, d, k=8, widen=1)  # column generation alone: same value
     assert val2 is not None and abs(val2 - ref) <= 1e-9 * ref
     assert info2.n_augmentations > info.n_augmentations  # widening saves bids
@@ -195,7 +195,7 @@ def test_auction_kernel_keeps_complementary_slackness():
     cptr, crow, ccost = _csc(m, indptr, indices, cost)
     q, asg, own, pay = state = (dB.copy(), np.full(n, -1, np.int64), np.full(m, -1, np.int64),
                                 np.zeros(n))
-    bids, eps, phases = auction(n, m, indptr, indices, cost, cptr, crow, ccost, dA, dB, state,
+    bids, eps, phases, _ = auction(n, m, indptr, indices, cost, cptr, crow, ccost, dA, dB, state,
                                 0.25 * dA.max(), 8.0, 1e-12, False, np.zeros(0, np.int64),
                                 10**8)
     assert bids > 0 and phases > 1
@@ -329,7 +329,36 @@ def test_auction_kernel_stops_on_request():
     dA, dB = _diag_cost(a), _diag_cost(b)
     indptr, indices, cost, _ = _csr(n, m, *_candidates(a, b, 8), a, b)
     state = (dB.copy(), np.full(n, -1, np.int64), np.full(m, -1, np.int64), np.zeros(n))
-    bids, _, phases = auction(n, m, indptr, indices, cost, *_csc(m, indptr, indices, cost), dA,
+    bids, _, phases, _ = auction(n, m, indptr, indices, cost, *_csc(m, indptr, indices, cost), dA,
                               dB, state, 0.25 * dA.max(), 8.0, 1e-12, False,
                               np.zeros(0, np.int64), 10**7, np.ones(1, np.int8))
     assert bids == -2 and phases == 0
+
+
+def test_auction_kernel_pause_and_resume_is_bit_identical():
+    """A cold auction paused part-way (the locality check) and resumed ends in exactly the
+    state of an uninterrupted one."""
+    from packings.topology._auction import auction
+    from packings.topology.distances import _candidates, _csc, _csr, _diag_cost
+
+    rng = np.random.default_rng(8)
+    a, b = random_diagram(rng, 400), random_diagram(rng, 380)
+    n, m = len(a), len(b)
+    dA, dB = _diag_cost(a), _diag_cost(b)
+    graph = _csr(n, m, *_candidates(a, b, 8), a, b)[:3]
+    graph = graph + _csc(m, *graph)
+    none = np.zeros(0, np.int64)
+    states = []
+    for pause in (0.0, 1e-6 * dA.max()):
+        state = (dB.copy(), np.full(n, -1, np.int64), np.full(m, -1, np.int64), np.zeros(n))
+        bids, eps, _, paused = auction(n, m, *graph, dA, dB, state, 0.25 * dA.max(), 8.0,
+                                       1e-12, False, none, 10**8, None, pause)
+        assert paused == (pause > 0)
+        if paused:
+            more, eps, _, paused = auction(n, m, *graph, dA, dB, state, eps, 8.0, 1e-12, False,
+                                           none, 10**8, None, 0.0, True)
+            bids += more
+            assert not paused
+        states.append((bids, eps) + state)
+    for x, y in zip(*states, strict=True):
+        assert np.array_equal(x, y)

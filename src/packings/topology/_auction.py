@@ -118,7 +118,7 @@ def _phase(n, m, indptr, indices, cost, cptr, crow, ccost, dA, dB, q, asg, own, 
 
 @njit(cache=True, nogil=True)
 def auction(n, m, indptr, indices, cost, cptr, crow, ccost, dA, dB, state, eps0, theta,
-            rel_gap, warm, rows, max_bids, stop=None):
+            rel_gap, warm, rows, max_bids, stop=None, pause=0.0, resume=False):
     """Run the auction in place on ``state = (q, asg, own, pay)``: ``q[j] = dB_j - p_j``
     the B potentials, ``asg[i]`` the B point of A_i (m: the diagonal), ``own[j]`` the person
     of B_j (-1: its diagonal), ``pay[i]`` what A_i pays (``c_ij - q_j`` or ``dA_i``).
@@ -127,9 +127,12 @@ def auction(n, m, indptr, indices, cost, cptr, crow, ccost, dA, dB, state, eps0,
     falls from ``eps0`` by ``theta`` per phase until ``2 n eps <= rel_gap * cost`` (eps
     stays above round-off of the prices).  Warm: from the current prices, the persons in
     ``rows`` rebid at ``eps0``; each later phase (eps falling as above) rebids only the
-    persons whose slack exceeds the new eps.  Returns (bids, final eps, phases); bids = -1 when
-    ``max_bids`` ran out, -2 when ``stop[0]`` was set (checked before every phase: another
-    thread no longer needs the result)."""
+    persons whose slack exceeds the new eps.  A cold run pauses once the next eps would be
+    at most ``pause`` (far above the final one): it returns that eps, and a call with
+    ``resume`` (cold, prices kept, that eps as ``eps0``) goes on exactly as if it had not
+    paused.  Returns (bids, eps, phases, paused); bids = -1 when ``max_bids`` ran out, -2
+    when ``stop[0]`` was set (checked before every phase: another thread no longer needs the
+    result)."""
     q, asg, own, pay = state
     stack = np.empty(max(n, 1), np.int64)
     free_rows = np.empty(max(n, 1), np.int64)
@@ -137,7 +140,7 @@ def auction(n, m, indptr, indices, cost, cptr, crow, ccost, dA, dB, state, eps0,
     bids = 0
     phases = 0
     at_target = False
-    if not warm:
+    if not warm and not resume:
         q[:] = dB
     else:
         for t in range(rows.size):
@@ -147,7 +150,7 @@ def auction(n, m, indptr, indices, cost, cptr, crow, ccost, dA, dB, state, eps0,
             asg[i] = -1
     while True:
         if stop is not None and stop[0] != 0:
-            return -2, eps, phases
+            return -2, eps, phases, False
         nfree = 0
         if warm:
             for i in range(n):
@@ -175,7 +178,7 @@ def auction(n, m, indptr, indices, cost, cptr, crow, ccost, dA, dB, state, eps0,
                        pay, eps, stack, free_rows, nfree, max_bids - bids)
         phases += 1
         if bids >= max_bids:
-            return -1, eps, phases
+            return -1, eps, phases, False
         total = 0.0  # the cost of the assignment
         big = 0.0
         for i in range(n):
@@ -194,7 +197,9 @@ def auction(n, m, indptr, indices, cost, cptr, crow, ccost, dA, dB, state, eps0,
             break
         at_target = eps / theta <= target
         eps = max(eps / theta, target)
-    return bids, eps, phases
+        if not warm and not at_target and eps <= pause:
+            return bids, eps, phases, True
+    return bids, eps, phases, False
 
 
 @njit(cache=True, nogil=True)

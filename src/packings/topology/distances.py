@@ -32,6 +32,7 @@ AUCTION_THETA = 8.0  # eps falls by this factor per phase
 WIDEN_ROUNDS = 3  # rounds in which a non-local matching widens the graph
 LINE_RANKS = 4  # never-dying points joined to those within 4 ranks of their quantile
 AUCTION_BIDS = 400  # bid budget of one auction call, per node
+DECIDE = 1e-7  # eps (x the largest cost) at which the first auction checks its locality
 RACE_NODES = 4000  # from this many points on, the auction starts beside SSP (2+ threads)
 
 # Numba's default (workqueue) threading layer must not enter parallel kernels from two
@@ -294,13 +295,28 @@ def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, non
         if rnd == 1:
             c_top = max(float(np.max(cost)) if cost.size else 0.0, float(dA.max()),
                         float(dB.max()))
-            bids, eps, _ = auction(n, m, *graph[:3], *graph[4:], dA, dB, state,
-                                   AUCTION_EPS0 * c_top, AUCTION_THETA, 0.25 * rtol, False,
-                                   redo, budget, stop)
+            can_widen = widen > 1 and k < max(n, m)
+            bids, eps, _, paused = auction(n, m, *graph[:3], *graph[4:], dA, dB, state,
+                                           AUCTION_EPS0 * c_top, AUCTION_THETA, 0.25 * rtol,
+                                           False, redo, budget, stop,
+                                           DECIDE * c_top if can_widen else 0.0)
+            if paused:
+                wide = _early_widening(a, b, dA, state, graph, eps, k, widen, nonlocal_share,
+                                       trees)
+                if wide is not None:
+                    k, graph, viol, note = wide
+                    info.n_augmentations += int(bids)
+                    info.notes.append(f"auction round 1: {note}")
+                    redo = np.arange(n)
+                    continue
+                more, eps, _, _ = auction(n, m, *graph[:3], *graph[4:], dA, dB, state, eps,
+                                          AUCTION_THETA, 0.25 * rtol, False, redo,
+                                          budget - bids, stop, 0.0, True)
+                bids = more if more < 0 else bids + more
         else:
-            bids, eps, _ = auction(n, m, *graph[:3], *graph[4:], dA, dB, state,
-                                   max(eps, viol / AUCTION_THETA), AUCTION_THETA,
-                                   0.25 * rtol, True, redo, budget, stop)
+            bids, eps, _, _ = auction(n, m, *graph[:3], *graph[4:], dA, dB, state,
+                                      max(eps, viol / AUCTION_THETA), AUCTION_THETA,
+                                      0.25 * rtol, True, redo, budget, stop)
         if bids == -2:
             return None  # stopped: SSP solved it
         if bids < 0:
@@ -332,6 +348,27 @@ def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, non
             info.notes.append(f"auction round {rnd}: not local, k -> {k}")
         graph = _grow(n, m, a, b, graph, bi, bj)
     return None
+
+
+def _early_widening(a, b, dA, state, graph, eps, k, widen, nonlocal_share, trees):
+    """Widening decided part-way through the first auction (at eps = ``DECIDE`` x the
+    largest cost, where the share of far-violating rows has settled): if more than
+    ``nonlocal_share`` of the rows can gain over 10 eps from an arc outside the graph, the
+    graph widened to ``widen`` x k neighbours plus those arcs, as (k, graph, largest
+    violation, note); else None (the auction goes on as if it had not paused)."""
+    from ._auction import cheapest
+
+    n, m = a.shape[0], b.shape[0]
+    q = state[0]
+    u = cheapest(n, *graph[:3], q, dA)
+    row_viol, bi, bj = _certify(a, b, -u, q, trees[1], per_row=16)
+    far = int(np.count_nonzero(row_viol > 10.0 * eps))
+    if far <= nonlocal_share * n:
+        return None
+    k = _wider(k, widen, n, m)
+    r2, c2 = _candidates(a, b, k, trees)
+    graph = _grow(n, m, a, b, graph, np.concatenate([bi, r2]), np.concatenate([bj, c2]))
+    return k, graph, float(row_viol.max()), f"not local at eps {eps:.3g} ({far} rows far off), k -> {k}"
 
 
 def _wider(k, widen, n, m):
