@@ -221,6 +221,8 @@ def test_nearest_neighbours_match_brute_force():
     for i in range(len(a)):
         want = np.lexsort((np.arange(len(b)), d2[i]))[:7]
         assert near[i].tolist() == want.tolist()
+    order = np.random.default_rng(12).permutation(len(a))
+    assert np.array_equal(_nearest(a, b, _btree(b), 7, order), near)  # any query order
 
 
 def test_scaled_line_of_never_dying_points_is_exact():

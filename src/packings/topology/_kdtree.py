@@ -198,14 +198,15 @@ ROWS_PER_TASK = 256
 
 
 @njit(cache=True, parallel=True, nogil=True)
-def certify(a, b, u, q, tree, per_row, noise):
+def certify(a, b, u, q, tree, per_row, noise, order):
     """Violations of ``|a_i - b_j|^2 - q_j >= u_i`` over all (i, j).
 
     Returns (row_viol, count, cols): ``row_viol[i] = max(0, u_i - min_j(...))`` (exact up
     to round-off of the bounds), and for row i its ``count[i] <= per_row`` most violating
     columns ``cols[i, :count[i]]`` (violation above ``noise``), most violating first (ties
-    by column).  Rows are independent: blocks of them run on Numba's threads, with the
-    same result for any thread count."""
+    by column).  Rows are independent: blocks of them, taken in the order ``order`` (a
+    permutation of the rows), run on Numba's threads, with the same result for any thread
+    count and any order."""
     perm, start, end, left, box = tree
     n = a.shape[0]
     qmax = _subtree_max(perm, start, end, left, q)
@@ -225,7 +226,8 @@ def certify(a, b, u, q, tree, per_row, noise):
         hj = np.empty(max(per_row, 1), np.int64)
         stack = np.empty(start.size, np.int64)
         slb = np.empty(start.size)
-        for i in range(task * ROWS_PER_TASK, min(n, (task + 1) * ROWS_PER_TASK)):
+        for t in range(task * ROWS_PER_TASK, min(n, (task + 1) * ROWS_PER_TASK)):
+            i = order[t]
             _row(i, a, b, u, q, box, perm, start, end, left, qmax, per_row, noise, tol,
                  row_viol, count, cols, hv, hj, stack, slb)
     return row_viol, count, cols

@@ -114,14 +114,15 @@ def optimal_matching(a, b) -> tuple[float, list[tuple[int, int]]]:
     return float(value), [(int(i), int(j)) for i, j in np.asarray(matching).reshape(-1, 2)]
 
 
-def _nearest(x, y, tree_y, k):
+def _nearest(x, y, tree_y, k, order=None):
     """The k nearest rows of ``y`` (its k-d tree ``tree_y``) to every row of ``x``, nearest
-    first (ties by index): an (len(x), k) array."""
+    first (ties by index): an (len(x), k) array.  ``order``: the order in which the rows
+    are queried (any permutation; the result does not depend on it)."""
     from ._kdtree import certify
 
     with _PARALLEL:
         _, _, near = certify(x, y, np.full(x.shape[0], np.inf), np.zeros(y.shape[0]), tree_y,
-                             k, 0.0)
+                             k, 0.0, np.arange(x.shape[0]) if order is None else order)
     return near
 
 
@@ -133,8 +134,10 @@ def _candidates(a, b, k, trees=None):
         return np.repeat(np.arange(n), m).astype(np.int64), np.tile(np.arange(m), n).astype(np.int64)
     tree_a, tree_b = trees if trees is not None else (_btree(a), _btree(b))
     ka, kb = min(k, m), min(k, n)
-    ib = _nearest(a, b, tree_b, ka)
-    ia = _nearest(b, a, tree_a, kb)
+    # queries in the order of their own tree (perm): neighbouring queries visit the same
+    # nodes, about 10 % faster
+    ib = _nearest(a, b, tree_b, ka, tree_a[0])
+    ia = _nearest(b, a, tree_a, kb, tree_b[0])
     rows = np.concatenate([np.repeat(np.arange(n), ka), ia.ravel()])
     cols = np.concatenate([ib.ravel(), np.repeat(np.arange(m), kb)])
     return rows.astype(np.int64), cols.astype(np.int64)
@@ -199,7 +202,7 @@ def _certify(a, b, piS, piT, tree, per_row=None):
     scale += (float(np.max(np.abs(a))) + float(np.max(np.abs(b)))) ** 2
     with _PARALLEL:
         row_viol, count, cols = certify(a, b, u, q, tree, m if per_row is None else per_row,
-                                        1e-12 * scale)
+                                        1e-12 * scale, np.arange(n))
     held = np.arange(cols.shape[1])[None, :] < count[:, None]
     bi = np.nonzero(held)[0].astype(np.int64)
     return row_viol, bi, cols[held]
