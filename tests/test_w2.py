@@ -289,12 +289,13 @@ def test_solver_race_gives_the_sequential_result(monkeypatch, restore_threads):
     from packings.topology.synthetic import perturb_network
 
     monkeypatch.setattr(D, "RACE_NODES", 0)
+    monkeypatch.setattr(D, "AHEAD_NODES", 0)  # two threads: widened neighbours ahead
     i, j, fn, _ = _net(4000, 21)
     a = T.diagrams(i, j, fn)[1]
     near = T.diagrams(*perturb_network(i, j, fn, rel=0.001, n_change=2, seed=22)[:3])[1]
-    far = T.diagrams(*_net(4000, 23)[:3])[1]
+    far = (T.diagrams(*_net(2778, 2010)[:3])[1], T.diagrams(*_net(2778, 2030)[:3])[1])
     paths = []
-    for b in (near, far):
+    for a, b in ((a, near), far):
         runs = []
         for n_threads in (1, 2):
             _threads(n_threads)
@@ -304,6 +305,7 @@ def test_solver_race_gives_the_sequential_result(monkeypatch, restore_threads):
         assert i1.gap_bound <= 1e-11 * v1**2  # certified exact
         paths.append(any("work budget" in s for s in i1.notes))
     assert paths == [False, True]  # SSP won the first race, the auction the second
+    assert any("not local" in s for s in i1.notes)  # the auction used the widened lists
 
 
 def test_solver_race_reraises_auction_errors(monkeypatch, restore_threads):

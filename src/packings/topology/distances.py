@@ -32,8 +32,9 @@ AUCTION_THETA = 8.0  # eps falls by this factor per phase
 WIDEN_ROUNDS = 3  # rounds in which a non-local matching widens the graph
 LINE_RANKS = 4  # never-dying points joined to those within 4 ranks of their quantile
 AUCTION_BIDS = 400  # bid budget of one auction call, per node
-DECIDE = 1e-7  # eps (x the largest cost) at which the first auction checks its locality
+DECIDE = 1e-6  # eps (x the largest cost) at which the first auction checks its locality
 RACE_NODES = 4000  # from this many points on, the auction starts beside SSP (2+ threads)
+AHEAD_NODES = 10_000  # ... and from this many the widened neighbours are found ahead
 
 # Numba's default (workqueue) threading layer must not enter parallel kernels from two
 # threads at once; the solvers' race (`_ssp_or_auction`) would otherwise do so.
@@ -128,16 +129,23 @@ def _nearest(x, y, tree_y, k, order=None):
 
 def _candidates(a, b, k, trees=None):
     """Union of k-nearest-neighbour pairs A->B and B->A; CSR by A row.  ``trees``: the
-    k-d trees of (a, b) when already built."""
+    k-d trees of (a, b) when already built, optionally with a third entry, the nearest
+    lists (A->B, B->A) computed ahead for a larger k (their first k columns are the k
+    nearest: the same order, ties by index)."""
     n, m = a.shape[0], b.shape[0]
     if k >= max(n, m):  # the complete graph
         return np.repeat(np.arange(n), m).astype(np.int64), np.tile(np.arange(m), n).astype(np.int64)
-    tree_a, tree_b = trees if trees is not None else (_btree(a), _btree(b))
+    trees = trees if trees is not None else (_btree(a), _btree(b))
+    tree_a, tree_b = trees[:2]
+    near = trees[2] if len(trees) > 2 else None
     ka, kb = min(k, m), min(k, n)
-    # queries in the order of their own tree (perm): neighbouring queries visit the same
-    # nodes, about 10 % faster
-    ib = _nearest(a, b, tree_b, ka, tree_a[0])
-    ia = _nearest(b, a, tree_a, kb, tree_b[0])
+    if near is not None and near[0].shape[1] >= ka and near[1].shape[1] >= kb:
+        ib, ia = near[0][:, :ka], near[1][:, :kb]
+    else:
+        # queries in the order of their own tree (perm): neighbouring queries visit the
+        # same nodes, about 10 % faster
+        ib = _nearest(a, b, tree_b, ka, tree_a[0])
+        ia = _nearest(b, a, tree_a, kb, tree_b[0])
     rows = np.concatenate([np.repeat(np.arange(n), ka), ia.ravel()])
     cols = np.concatenate([ib.ravel(), np.repeat(np.arange(m), kb)])
     return rows.astype(np.int64), cols.astype(np.int64)
@@ -355,8 +363,8 @@ def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, non
 
 def _early_widening(a, b, dA, state, graph, eps, k, widen, nonlocal_share, trees):
     """Widening decided part-way through the first auction (at eps = ``DECIDE`` x the
-    largest cost, where the share of far-violating rows has settled): if more than
-    ``nonlocal_share`` of the rows can gain over 10 eps from an arc outside the graph, the
+    largest cost, where the share of rows far off has settled): if more than
+    ``nonlocal_share`` of the rows can gain over eps from an arc outside the graph, the
     graph widened to ``widen`` x k neighbours plus those arcs, as (k, graph, largest
     violation, note); else None (the auction goes on as if it had not paused)."""
     from ._auction import cheapest
@@ -365,7 +373,7 @@ def _early_widening(a, b, dA, state, graph, eps, k, widen, nonlocal_share, trees
     q = state[0]
     u = cheapest(n, *graph[:3], q, dA)
     row_viol, bi, bj = _certify(a, b, -u, q, trees[1], per_row=16)
-    far = int(np.count_nonzero(row_viol > 10.0 * eps))
+    far = int(np.count_nonzero(row_viol > eps))
     if far <= nonlocal_share * n:
         return None
     k = _wider(k, widen, n, m)
@@ -448,6 +456,13 @@ def _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, budget, tree=None
     return None, False
 
 
+def _racing(nodes):
+    """Whether SSP and the auction run side by side (see `_ssp_or_auction`)."""
+    import numba
+
+    return numba.get_num_threads() >= 2 and nodes >= RACE_NODES
+
+
 def _ssp_or_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen,
                     nonlocal_share, trees):
     """SSP under the work budget of a local matching; where that runs out, the auction.
@@ -455,13 +470,11 @@ def _ssp_or_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen,
     and at least ``RACE_NODES`` points the auction starts at once on a second thread and is
     stopped if SSP succeeds: the same value (SSP's whenever its budget holds), without the
     wait for a failing SSP attempt."""
-    import numba
-
     def auction(inf, stop=None):
         return _w2_auction(a, b, rows, cols, inf, k, rtol, max_rounds, per_row, widen,
                            nonlocal_share, trees, stop)
 
-    if numba.get_num_threads() < 2 or a.shape[0] + b.shape[0] < RACE_NODES:
+    if not _racing(a.shape[0] + b.shape[0]):
         val, exceeded = _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, True,
                                 trees[1])
         if val is None and exceeded:
@@ -513,6 +526,15 @@ def _w2_sparse(a, b, k=32, rtol=1e-11, max_rounds=60, per_row=16, init="auction"
     points).  ``init="column"``: exact SSP from column reduction only."""
     trees = (_btree(a), _btree(b))
     tree = trees[1]
+    n, m = a.shape[0], b.shape[0]
+    if (init == "auction" and n + m >= AHEAD_NODES and _racing(n + m)
+            and widen * k < max(n, m) // 2):
+        # two threads: the widened neighbours now, on both cores, rather than later on the
+        # auction's thread while SSP holds the other core
+        kw = widen * k
+        near = (_nearest(a, b, trees[1], min(kw, m), trees[0][0]),
+                _nearest(b, a, trees[0], min(kw, n), trees[1][0]))
+        trees = trees + (near,)
     rows, cols = _candidates(a, b, k, trees)
     r2, c2 = _line_arcs(a, b, LINE_RANKS)
     rows, cols = np.concatenate([rows, r2]), np.concatenate([cols, c2])
