@@ -291,11 +291,11 @@ def test_solver_race_gives_the_sequential_result(monkeypatch, restore_threads):
     monkeypatch.setattr(D, "RACE_NODES", 0)
     monkeypatch.setattr(D, "AHEAD_NODES", 0)  # two threads: widened neighbours ahead
     i, j, fn, _ = _net(4000, 21)
-    a = T.diagrams(i, j, fn)[1]
+    base = T.diagrams(i, j, fn)[1]
     near = T.diagrams(*perturb_network(i, j, fn, rel=0.001, n_change=2, seed=22)[:3])[1]
     far = (T.diagrams(*_net(2778, 2010)[:3])[1], T.diagrams(*_net(2778, 2030)[:3])[1])
     paths = []
-    for a, b in ((a, near), far):
+    for a, b in ((base, near), far):
         runs = []
         for n_threads in (1, 2):
             _threads(n_threads)
