@@ -470,6 +470,7 @@ def _ssp_or_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen,
     and at least ``RACE_NODES`` points the auction starts at once on a second thread and is
     stopped if SSP succeeds: the same value (SSP's whenever its budget holds), without the
     wait for a failing SSP attempt."""
+
     def auction(inf, stop=None):
         return _w2_auction(a, b, rows, cols, inf, k, rtol, max_rounds, per_row, widen,
                            nonlocal_share, trees, stop)
@@ -480,12 +481,16 @@ def _ssp_or_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen,
         if val is None and exceeded:
             val = auction(info)
         return val, exceeded
+    import numba
+
     stop = np.zeros(1, np.int8)
     side = W2Info(method="sparse", value=float("nan"), lower_bound=0.0)
     out = {}
+    threads = numba.get_num_threads()
 
     def run():
         try:
+            numba.set_num_threads(threads)  # the caller's share (the setting is per thread)
             out["value"] = auction(side, stop)
         except BaseException as exc:  # re-raised in the calling thread
             out["error"] = exc
