@@ -184,21 +184,20 @@ def test_auction_kernel_keeps_complementary_slackness():
     """After a cold auction every A point pays within 2 eps of its cheapest option, and
     every B point left to the diagonal is at price 0 (potential dB)."""
     from packings.topology._auction import auction
-    from packings.topology.distances import _candidates, _csc, _csr, _diag_cost
+    from packings.topology.distances import _AuctionGraph, _candidates, _csr, _diag_cost
 
     rng = np.random.default_rng(4)
     a, b = random_diagram(rng, 300), random_diagram(rng, 260)
     n, m = len(a), len(b)
     dA, dB = _diag_cost(a), _diag_cost(b)
     rows, cols = _candidates(a, b, 12)
-    indptr, indices, cost, rows = _csr(n, m, rows, cols, a, b)
-    cptr, crow, ccost = _csc(m, indptr, indices, cost)
+    graph = _AuctionGraph(a, b, rows, cols)
     q, asg, own, pay = state = (dB.copy(), np.full(n, -1, np.int64), np.full(m, -1, np.int64),
                                 np.zeros(n))
-    bids, eps, phases, _ = auction(n, m, indptr, indices, cost, cptr, crow, ccost, dA, dB, state,
-                                0.25 * dA.max(), 8.0, 1e-12, False, np.zeros(0, np.int64),
-                                10**8)
+    bids, eps, phases, _ = auction(n, m, *graph.arrays, dA, dB, state, 0.25 * dA.max(), 8.0,
+                                   1e-12, False, np.zeros(0, np.int64), 10**8)
     assert bids > 0 and phases > 1
+    indptr, indices, cost, rows = _csr(n, m, rows, cols, a, b)
     best = dA.copy()
     np.minimum.at(best, rows, cost - q[indices])
     assert np.all(pay - best <= 2 * eps + 1e-12)
@@ -325,17 +324,17 @@ def test_solver_race_reraises_auction_errors(monkeypatch, restore_threads):
 
 def test_auction_kernel_stops_on_request():
     from packings.topology._auction import auction
-    from packings.topology.distances import _candidates, _csc, _csr, _diag_cost
+    from packings.topology.distances import _AuctionGraph, _candidates, _diag_cost
 
     rng = np.random.default_rng(5)
     a, b = random_diagram(rng, 200), random_diagram(rng, 180)
     n, m = len(a), len(b)
     dA, dB = _diag_cost(a), _diag_cost(b)
-    indptr, indices, cost, _ = _csr(n, m, *_candidates(a, b, 8), a, b)
+    graph = _AuctionGraph(a, b, *_candidates(a, b, 8))
     state = (dB.copy(), np.full(n, -1, np.int64), np.full(m, -1, np.int64), np.zeros(n))
-    bids, _, phases, _ = auction(n, m, indptr, indices, cost, *_csc(m, indptr, indices, cost), dA,
-                              dB, state, 0.25 * dA.max(), 8.0, 1e-12, False,
-                              np.zeros(0, np.int64), 10**7, np.ones(1, np.int8))
+    bids, _, phases, _ = auction(n, m, *graph.arrays, dA, dB, state, 0.25 * dA.max(), 8.0,
+                                 1e-12, False, np.zeros(0, np.int64), 10**7,
+                                 np.ones(1, np.int8))
     assert bids == -2 and phases == 0
 
 
@@ -343,14 +342,13 @@ def test_auction_kernel_pause_and_resume_is_bit_identical():
     """A cold auction paused part-way (the locality check) and resumed ends in exactly the
     state of an uninterrupted one."""
     from packings.topology._auction import auction
-    from packings.topology.distances import _candidates, _csc, _csr, _diag_cost
+    from packings.topology.distances import _AuctionGraph, _candidates, _diag_cost
 
     rng = np.random.default_rng(8)
     a, b = random_diagram(rng, 400), random_diagram(rng, 380)
     n, m = len(a), len(b)
     dA, dB = _diag_cost(a), _diag_cost(b)
-    graph = _csr(n, m, *_candidates(a, b, 8), a, b)[:3]
-    graph = graph + _csc(m, *graph)
+    graph = _AuctionGraph(a, b, *_candidates(a, b, 8)).arrays
     none = np.zeros(0, np.int64)
     states = []
     for pause in (0.0, 1e-6 * dA.max()):
@@ -366,3 +364,77 @@ def test_auction_kernel_pause_and_resume_is_bit_identical():
         states.append((bids, eps) + state)
     for x, y in zip(*states, strict=True):
         assert np.array_equal(x, y)
+
+
+def test_auction_kernel_warm_pause_and_resume_is_bit_identical():
+    """A warm auction paused every 64 x lower eps and resumed with no new arcs ends in
+    exactly the state of an uninterrupted warm one."""
+    from packings.topology._auction import auction
+    from packings.topology.distances import _AuctionGraph, _candidates, _diag_cost
+
+    rng = np.random.default_rng(9)
+    a, b = random_diagram(rng, 400), random_diagram(rng, 380)
+    n, m = len(a), len(b)
+    dA, dB = _diag_cost(a), _diag_cost(b)
+    graph = _AuctionGraph(a, b, *_candidates(a, b, 8)).arrays
+    none = np.zeros(0, np.int64)
+    cold = (dB.copy(), np.full(n, -1, np.int64), np.full(m, -1, np.int64), np.zeros(n))
+    auction(n, m, *graph, dA, dB, cold, 0.25 * dA.max(), 8.0, 1e-6, False, none, 10**8)
+    redo = np.arange(0, n, 7)
+    states = []
+    for pause in (False, True):
+        state = tuple(x.copy() for x in cold)
+        eps, rows, bids, stops = 1e-2 * dA.max(), redo, 0, 0
+        while True:
+            more, eps, _, paused = auction(n, m, *graph, dA, dB, state, eps, 8.0, 1e-12, True,
+                                           rows, 10**8, None, eps / 64 if pause else 0.0,
+                                           True)
+            bids, rows = bids + more, none
+            stops += paused
+            if not paused:
+                break
+        assert (stops > 2) == pause
+        states.append((bids, eps) + state)
+    for x, y in zip(*states, strict=True):
+        assert np.array_equal(x, y)
+
+
+def test_padded_graph_adds_arcs_in_place_and_rebuilds_when_full():
+    """Arcs written into the free slots, or the graph rebuilt when a row or column is full:
+    the same arc set (no duplicates) and its costs either way, rows and columns agreeing."""
+    from packings.topology import distances as D
+
+    rng = np.random.default_rng(12)
+    a, b = random_diagram(rng, 60), random_diagram(rng, 50)
+    n, m = len(a), len(b)
+
+    def arcs(g):
+        rs, re, idx, cost, cs, ce, crow, ccost = g.arrays
+        by_row = {(i, int(idx[e])): cost[e] for i in range(n) for e in range(rs[i], re[i])}
+        by_col = {(int(crow[e]), j): ccost[e] for j in range(m) for e in range(cs[j], ce[j])}
+        assert by_row == by_col
+        assert sum(re - rs[:-1]) == len(by_row)  # no duplicates
+        for (i, j), c in by_row.items():  # (to 1 ulp: the kernels may fuse multiply-adds)
+            assert c == pytest.approx((a[i, 0] - b[j, 0]) ** 2 + (a[i, 1] - b[j, 1]) ** 2,
+                                      rel=4e-16, abs=1e-300)
+        return set(by_row)
+
+    rows, cols = D._candidates(a, b, 3)
+    g = D._AuctionGraph(a, b, rows, cols)
+    want = set(zip(rows.tolist(), cols.tolist(), strict=True))
+    assert arcs(g) == want
+    size = g.arrays[2].size
+    bi, bj = np.array([0, 0, 5, 5]), np.array([7, 8, 7, int(cols[rows == 5][0])])
+    g.add(bi, bj)
+    want |= set(zip(bi.tolist(), bj.tolist(), strict=True))
+    assert arcs(g) == want and g.arrays[2].size == size  # in place
+    bi = np.full(D.GRAPH_PAD + 3, 9)
+    bj = np.arange(D.GRAPH_PAD + 3) % m
+    g.add(bi, bj)  # more than the free slots of row 9: rebuilt
+    want |= set(zip(bi.tolist(), bj.tolist(), strict=True))
+    assert arcs(g) == want and g.arrays[2].size > size
+    ib, ia = D._near_lists(a, b, 6, (D._btree(a), D._btree(b)))
+    g.add(bi[:0], bj[:0], near=(ib, ia))
+    want |= {(i, int(j)) for i in range(n) for j in ib[i]}
+    want |= {(int(i), j) for j in range(m) for i in ia[j]}
+    assert arcs(g) == want

@@ -114,3 +114,148 @@ def csr_add(indptr, indices, cost, rows, cols, a, b):
             last = j
         out_ptr[i + 1] = o
     return out_ptr, out_idx[:o].copy(), out_cost[:o].copy(), out_row[:o].copy()
+
+
+# Padded graphs of the auction: row i's arcs are ``indices[rs[i]:re[i]]``, with free slots up
+# to ``rs[i + 1]``; the column view likewise (``cs``, ``ce``; rows of a column in insertion
+# order).  Column generation then writes the few new arcs of a round in place instead of
+# rebuilding ~3 million arcs (and touching that much fresh memory) every round.
+
+
+@njit(cache=True, nogil=True)
+def _layout(counts, pad):
+    start = np.zeros(counts.size + 1, np.int64)
+    for i in range(counts.size):
+        start[i + 1] = start[i] + counts[i] + pad
+    return start
+
+
+@njit(cache=True, nogil=True)
+def padded(m, indptr, indices, cost, pad):
+    """Padded copy of a CSR graph with its column view, ``pad`` free slots per row and per
+    column: (rs, re, indices, cost, cs, ce, crow, ccost)."""
+    n = indptr.size - 1
+    counts = indptr[1:] - indptr[:-1]
+    rs = _layout(counts, pad)
+    re = rs[:n] + counts
+    idx = np.zeros(rs[n], np.int64)
+    cst = np.full(rs[n], np.inf)
+    ccount = np.zeros(m, np.int64)
+    for i in range(n):
+        o = rs[i]
+        for e in range(indptr[i], indptr[i + 1]):
+            idx[o] = indices[e]
+            cst[o] = cost[e]
+            o += 1
+            ccount[indices[e]] += 1
+    cs = _layout(ccount, pad)
+    ce = cs[:m].copy()
+    crow = np.zeros(cs[m], np.int64)
+    ccost = np.full(cs[m], np.inf)
+    for i in range(n):
+        for e in range(indptr[i], indptr[i + 1]):
+            j = indices[e]
+            crow[ce[j]] = i
+            ccost[ce[j]] = cost[e]
+            ce[j] += 1
+    return rs, re, idx, cst, cs, ce, crow, ccost
+
+
+@njit(cache=True, nogil=True)
+def _has(idx, lo, hi, j):
+    for e in range(lo, hi):
+        if idx[e] == j:
+            return True
+    return False
+
+
+@njit(cache=True, nogil=True)
+def add_in_place(rs, re, idx, cst, cs, ce, crow, ccost, bi, bj, a, b):
+    """Write the arcs (bi[e], bj[e]) not yet in the padded graph into its free slots.
+    Returns how many were added, or -1 (graph unchanged) when a row or a column has too
+    few free slots."""
+    n, m = re.size, ce.size
+    need_r = np.zeros(n, np.int64)
+    need_c = np.zeros(m, np.int64)
+    for e in range(bi.size):
+        need_r[bi[e]] += 1
+        need_c[bj[e]] += 1
+    for i in range(n):
+        if re[i] + need_r[i] > rs[i + 1]:
+            return -1
+    for j in range(m):
+        if ce[j] + need_c[j] > cs[j + 1]:
+            return -1
+    added = 0
+    for e in range(bi.size):
+        i, j = bi[e], bj[e]
+        if _has(idx, rs[i], re[i], j):
+            continue
+        dx = a[i, 0] - b[j, 0]
+        dy = a[i, 1] - b[j, 1]
+        c = dx * dx + dy * dy
+        idx[re[i]] = j
+        cst[re[i]] = c
+        re[i] += 1
+        crow[ce[j]] = i
+        ccost[ce[j]] = c
+        ce[j] += 1
+        added += 1
+    return added
+
+
+@njit(cache=True, nogil=True)
+def union(n, m, near_ab, near_ba, rs, re, idx, rows, cols, a, b):
+    """CSR (no duplicates; a row's arcs in the order: its nearest B points, the B points it
+    is among the nearest of, its arcs in the graph (rs, re, idx), the extra arcs (rows,
+    cols)) of the union of those arc sets: (indptr, indices, cost).  ``near_ab`` (n, ka)
+    and ``near_ba`` (m, kb) may have no columns."""
+    ka, kb = near_ab.shape[1], near_ba.shape[1]
+    cnt = np.zeros(n + 1, np.int64)
+    for j in range(m):
+        for t in range(kb):
+            cnt[near_ba[j, t] + 1] += 1
+    for e in range(rows.size):
+        cnt[rows[e] + 1] += 1
+    for i in range(n):
+        cnt[i + 1] += ka + (re[i] - rs[i])
+    for i in range(n):
+        cnt[i + 1] += cnt[i]
+    fill = cnt[:n].copy()
+    tmp = np.empty(cnt[n], np.int64)
+    for i in range(n):
+        for t in range(ka):
+            tmp[fill[i]] = near_ab[i, t]
+            fill[i] += 1
+    for j in range(m):
+        for t in range(kb):
+            i = near_ba[j, t]
+            tmp[fill[i]] = j
+            fill[i] += 1
+    for i in range(n):
+        for e in range(rs[i], re[i]):
+            tmp[fill[i]] = idx[e]
+            fill[i] += 1
+    for e in range(rows.size):
+        tmp[fill[rows[e]]] = cols[e]
+        fill[rows[e]] += 1
+    stamp = np.full(m, -1, np.int64)
+    indptr = np.zeros(n + 1, np.int64)
+    out = 0
+    for i in range(n):
+        for e in range(cnt[i], cnt[i + 1]):
+            j = tmp[e]
+            if stamp[j] != i:
+                stamp[j] = i
+                tmp[out] = j
+                out += 1
+        indptr[i + 1] = out
+    indices = tmp[:out].copy()
+    cost = np.empty(out)
+    for i in range(n):
+        for e in range(indptr[i], indptr[i + 1]):
+            j = indices[e]
+            dx = a[i, 0] - b[j, 0]
+            dy = a[i, 1] - b[j, 1]
+            cost[e] = dx * dx + dy * dy
+    return indptr, indices, cost

@@ -35,6 +35,8 @@ AUCTION_BIDS = 400  # bid budget of one auction call, per node
 DECIDE = 1e-6  # eps (x the largest cost) at which the first auction checks its locality
 RACE_NODES = 4000  # from this many points on, the auction starts beside SSP (2+ threads)
 AHEAD_NODES = 10_000  # ... and from this many the widened neighbours are found ahead
+CG_EVERY = 64.0  # a warm auction certifies (column generation) each time eps falls by this
+GRAPH_PAD = 16  # free slots per row and column of the auction's graph for new arcs
 
 # Numba's default (workqueue) threading layer must not enter parallel kernels from two
 # threads at once; the solvers' race (`_ssp_or_auction`) would otherwise do so.
@@ -83,6 +85,7 @@ class W2Info:
     lower_bound: float  # proven lower bound on W2 (== value when exact)
     rounds: int = 0
     n_candidates: int = 0
+    checks: int = 0  # certificates part-way through warm auctions
     n_augmentations: int = 0  # SSP augmentations plus auction bids
     gap_bound: float = 0.0  # proven bound on (cost - optimal cost), cost = W2^2
     notes: list = field(default_factory=list)
@@ -127,25 +130,30 @@ def _nearest(x, y, tree_y, k, order=None):
     return near
 
 
-def _candidates(a, b, k, trees=None):
-    """Union of k-nearest-neighbour pairs A->B and B->A; CSR by A row.  ``trees``: the
-    k-d trees of (a, b) when already built, optionally with a third entry, the nearest
-    lists (A->B, B->A) computed ahead for a larger k (their first k columns are the k
-    nearest: the same order, ties by index)."""
+def _near_lists(a, b, k, trees):
+    """The k nearest B points of every A point and the k nearest A points of every B point,
+    nearest first (ties by index): (ib, ia).  ``trees``: the k-d trees of (a, b),
+    optionally with a third entry, such lists computed ahead for a larger k (their first k
+    columns are the k nearest: the same order, ties by index)."""
     n, m = a.shape[0], b.shape[0]
-    if k >= max(n, m):  # the complete graph
-        return np.repeat(np.arange(n), m).astype(np.int64), np.tile(np.arange(m), n).astype(np.int64)
-    trees = trees if trees is not None else (_btree(a), _btree(b))
     tree_a, tree_b = trees[:2]
     near = trees[2] if len(trees) > 2 else None
     ka, kb = min(k, m), min(k, n)
     if near is not None and near[0].shape[1] >= ka and near[1].shape[1] >= kb:
-        ib, ia = near[0][:, :ka], near[1][:, :kb]
-    else:
-        # queries in the order of their own tree (perm): neighbouring queries visit the
-        # same nodes, about 10 % faster
-        ib = _nearest(a, b, tree_b, ka, tree_a[0])
-        ia = _nearest(b, a, tree_a, kb, tree_b[0])
+        return near[0][:, :ka], near[1][:, :kb]
+    # queries in the order of their own tree (perm): neighbouring queries visit the same
+    # nodes, about 10 % faster
+    return _nearest(a, b, tree_b, ka, tree_a[0]), _nearest(b, a, tree_a, kb, tree_b[0])
+
+
+def _candidates(a, b, k, trees=None):
+    """Union of k-nearest-neighbour pairs A->B and B->A (see `_near_lists`): (rows, cols)."""
+    n, m = a.shape[0], b.shape[0]
+    if k >= max(n, m):  # the complete graph
+        return np.repeat(np.arange(n), m).astype(np.int64), np.tile(np.arange(m), n).astype(np.int64)
+    trees = trees if trees is not None else (_btree(a), _btree(b))
+    ib, ia = _near_lists(a, b, k, trees)
+    ka, kb = ib.shape[1], ia.shape[1]
     rows = np.concatenate([np.repeat(np.arange(n), ka), ia.ravel()])
     cols = np.concatenate([ib.ravel(), np.repeat(np.arange(m), kb)])
     return rows.astype(np.int64), cols.astype(np.int64)
@@ -247,14 +255,45 @@ def _csr_add(indptr, indices, cost, rows, cols, a, b):
                    np.ascontiguousarray(cols, dtype=np.int64), a, b)
 
 
-def _csc(m, indptr, indices, cost):
-    """Column view of the CSR candidate graph: (column pointers, rows, costs)."""
-    from ._graph import csc
+class _AuctionGraph:
+    """Candidate graph of the auction, padded (``_graph.py``): ``GRAPH_PAD`` free slots per
+    row and column take the arcs of column generation in place; ``arrays`` is what the
+    auction kernel takes, (rs, re, indices, cost, cs, ce, crow, ccost)."""
 
-    return csc(m, indptr, indices, cost)
+    def __init__(self, a, b, rows, cols):
+        from ._graph import padded
+
+        self.a, self.b = a, b
+        indptr, indices, cost, _ = _csr(a.shape[0], b.shape[0], rows, cols, a, b)
+        self.arrays = padded(b.shape[0], indptr, indices, cost, GRAPH_PAD)
+
+    @property
+    def n_arcs(self) -> int:
+        rs, re = self.arrays[:2]
+        return int(np.sum(re - rs[:-1]))
+
+    def max_cost(self) -> float:
+        cost = self.arrays[3]
+        return float(cost[np.isfinite(cost)].max(initial=0.0))  # free slots hold inf
+
+    def add(self, bi, bj, near=None):
+        """Add the arcs (bi, bj), and with ``near`` = (ib, ia) the nearest-neighbour arcs of
+        those lists; in place while the free slots suffice, else rebuilt (padded again)."""
+        from ._graph import add_in_place, padded, union
+
+        if near is None and add_in_place(*self.arrays, bi, bj, self.a, self.b) >= 0:
+            return
+        n, m = self.a.shape[0], self.b.shape[0]
+        none = np.zeros((n, 0), np.int64), np.zeros((m, 0), np.int64)
+        ib, ia = none if near is None else near
+        rs, re, idx = self.arrays[:3]
+        indptr, indices, cost = union(n, m, np.ascontiguousarray(ib), np.ascontiguousarray(ia),
+                                      rs, re, idx, np.ascontiguousarray(bi, dtype=np.int64),
+                                      np.ascontiguousarray(bj, dtype=np.int64), self.a, self.b)
+        self.arrays = padded(m, indptr, indices, cost, GRAPH_PAD)
 
 
-def _auction_bound(a, b, dA, dB, state, indptr, indices, cost, rows, per_row, tree):
+def _auction_bound(a, b, dA, dB, state, graph, per_row, tree):
     """Primal cost, proven lower bound and violating non-candidate arcs of an auction state.
 
     Dual (see ``_auction.py``): B potentials dB_j - p_j, A potentials u_i = the cheapest
@@ -264,7 +303,7 @@ def _auction_bound(a, b, dA, dB, state, indptr, indices, cost, rows, per_row, tr
 
     q, asg, own, pay = state
     n, m = a.shape[0], b.shape[0]
-    u = cheapest(n, indptr, indices, cost, q, dA)
+    u = cheapest(n, *graph.arrays[:4], q, dA)
     row_viol, bi, bj = _certify(a, b, -u, q, tree, per_row=per_row)
     lower = math.fsum((u - row_viol).tolist()) + math.fsum(q.tolist())
     ia = np.flatnonzero(asg < m)
@@ -277,18 +316,45 @@ def _auction_bound(a, b, dA, dB, state, indptr, indices, cost, rows, per_row, tr
     return primal, lower, bi, bj, float(row_viol.max()) if row_viol.size else 0.0, resolution
 
 
-def _grow(n, m, a, b, graph, bi, bj):
-    indptr, indices, cost, rows = _csr_add(*graph[:3], bi, bj, a, b)
-    return (indptr, indices, cost, rows) + _csc(m, indptr, indices, cost)
+def _warm_solve(a, b, dA, dB, state, graph, eps, redo, rtol, budget, stop, tree, per_row):
+    """Warm auction from ``eps`` (the rows ``redo`` rebid) down to the final eps, with
+    column generation on the way: every ``CG_EVERY`` x lower eps it pauses, certifies and
+    writes the violating arcs into the graph; their rows rebid in the next phase, at an
+    eps raised to the largest violation / ``AUCTION_THETA`` when that is more than
+    ``AUCTION_THETA`` x eps (a small eps against a large violation starts price wars).
+    Returns (bids, or -1 / -2 as the kernel, final eps, certificates made)."""
+    from ._auction import auction, cheapest
+
+    n, m = a.shape[0], b.shape[0]
+    none = np.zeros(0, np.int64)
+    bids, checks = 0, 0
+    while True:
+        more, eps, _, paused = auction(n, m, *graph.arrays, dA, dB, state, eps, AUCTION_THETA,
+                                       0.25 * rtol, True, redo, budget - bids, stop,
+                                       eps / CG_EVERY, True)
+        if more < 0:
+            return more, eps, checks
+        bids += more
+        if not paused:
+            return bids, eps, checks
+        u = cheapest(n, *graph.arrays[:4], state[0], dA)
+        row_viol, bi, bj = _certify(a, b, -u, state[0], tree, per_row=per_row)
+        checks += 1
+        redo = none
+        if bi.size:
+            graph.add(bi, bj)
+            redo = np.unique(bi)
+            eps = max(eps, float(row_viol.max()) / AUCTION_THETA)
 
 
 def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, nonlocal_share,
                 trees=None, stop=None):
     """Exact W2 by the forward-reverse auction (``_auction.py``) with column generation:
     solve on the candidate graph to eps-optimality, certify over the complete graph, add
-    the violating arcs, rebid the rows that have them.  In the first ``WIDEN_ROUNDS``
-    rounds, when more than ``nonlocal_share`` of the rows violate, the graph is widened to
-    ``widen`` x k neighbours (both ways) at once and every row rebids.  Returns the value, or None when
+    the violating arcs, rebid the rows that have them (:func:`_warm_solve`, which also
+    certifies on the way down).  In the first ``WIDEN_ROUNDS`` rounds, when more than
+    ``nonlocal_share`` of the rows violate, the graph is widened to ``widen`` x k
+    neighbours (both ways) at once and every row rebids.  Returns the value, or None when
     the bid budget runs out (price wars of tied points) or no violating arc is left."""
     from ._auction import auction
 
@@ -298,36 +364,30 @@ def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, non
     dA, dB = _diag_cost(a), _diag_cost(b)
     state = (dB.copy(), np.full(n, -1, np.int64), np.full(m, -1, np.int64), np.zeros(n))
     budget = AUCTION_BIDS * (n + m)
-    indptr, indices, cost, rows = _csr(n, m, rows, cols, a, b)
-    graph = (indptr, indices, cost, rows) + _csc(m, indptr, indices, cost)
-    redo = rows[:0]
-    viol = 0.0  # largest violation found by the last certificate
-    for rnd in range(1, max_rounds + 1):
-        if rnd == 1:
-            c_top = max(float(np.max(cost)) if cost.size else 0.0, float(dA.max()),
-                        float(dB.max()))
-            can_widen = widen > 1 and k < max(n, m)
-            bids, eps, _, paused = auction(n, m, *graph[:3], *graph[4:], dA, dB, state,
-                                           AUCTION_EPS0 * c_top, AUCTION_THETA, 0.25 * rtol,
-                                           False, redo, budget, stop,
-                                           DECIDE * c_top if can_widen else 0.0)
-            if paused:
-                wide = _early_widening(a, b, dA, state, graph, eps, k, widen, nonlocal_share,
-                                       trees)
-                if wide is not None:
-                    k, graph, viol, note = wide
-                    info.n_augmentations += int(bids)
-                    info.notes.append(f"auction round 1: {note}")
-                    redo = np.arange(n)
-                    continue
-                more, eps, _, _ = auction(n, m, *graph[:3], *graph[4:], dA, dB, state, eps,
-                                          AUCTION_THETA, 0.25 * rtol, False, redo,
-                                          budget - bids, stop, 0.0, True)
-                bids = more if more < 0 else bids + more
+    graph = _AuctionGraph(a, b, rows, cols)
+    none = rows[:0]
+    c_top = max(graph.max_cost(), float(dA.max()), float(dB.max()))
+    can_widen = widen > 1 and k < max(n, m)
+    bids, eps, _, paused = auction(n, m, *graph.arrays, dA, dB, state, AUCTION_EPS0 * c_top,
+                                   AUCTION_THETA, 0.25 * rtol, False, none, budget, stop,
+                                   DECIDE * c_top if can_widen else 0.0)
+    redo = None  # None: round 1 is the cold solve (not widened)
+    if paused:
+        wide = _early_widening(a, b, dA, state, graph, eps, k, widen, nonlocal_share, trees)
+        if wide is not None:
+            k, viol, note = wide
+            info.n_augmentations += int(bids)
+            info.notes.append(f"auction round 1: {note}")
+            redo, eps = np.arange(n), max(eps, viol / AUCTION_THETA)
         else:
-            bids, eps, _, _ = auction(n, m, *graph[:3], *graph[4:], dA, dB, state,
-                                      max(eps, viol / AUCTION_THETA), AUCTION_THETA,
-                                      0.25 * rtol, True, redo, budget, stop)
+            more, eps, _, _ = auction(n, m, *graph.arrays, dA, dB, state, eps, AUCTION_THETA,
+                                      0.25 * rtol, False, none, budget - bids, stop, 0.0, True)
+            bids = more if more < 0 else bids + more
+    for rnd in range(1, max_rounds + 1):
+        if redo is not None:
+            bids, eps, checks = _warm_solve(a, b, dA, dB, state, graph, eps, redo, rtol,
+                                            budget, stop, tree, per_row)
+            info.checks += checks
         if bids == -2:
             return None  # stopped: SSP solved it
         if bids < 0:
@@ -336,9 +396,9 @@ def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, non
             return None
         info.n_augmentations += int(bids)
         info.rounds += 1
-        info.n_candidates = int(graph[1].size)
-        primal, lower, bi, bj, viol, res = _auction_bound(a, b, dA, dB, state, *graph[:4],
-                                                          per_row, tree)
+        info.n_candidates = graph.n_arcs
+        primal, lower, bi, bj, viol, res = _auction_bound(a, b, dA, dB, state, graph, per_row,
+                                                          tree)
         gap = max(primal - lower, 0.0)
         if gap <= max(rtol * primal, res):
             info.value = math.sqrt(primal)
@@ -353,33 +413,45 @@ def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, non
         redo = np.unique(bi)
         if rnd <= WIDEN_ROUNDS and widen > 1 and n_bad > nonlocal_share * n and k < max(n, m):
             k = _wider(k, widen, n, m)
-            r2, c2 = _candidates(a, b, k, trees)
-            bi, bj = np.concatenate([bi, r2]), np.concatenate([bj, c2])
+            _widen(a, b, graph, bi, bj, k, trees)
             redo = np.arange(n)
             info.notes.append(f"auction round {rnd}: not local, k -> {k}")
-        graph = _grow(n, m, a, b, graph, bi, bj)
+        else:
+            graph.add(bi, bj)
+        eps = max(eps, viol / AUCTION_THETA)
     return None
+
+
+def _widen(a, b, graph, bi, bj, k, trees):
+    """Widen the graph to the k nearest neighbours both ways, plus the arcs (bi, bj)."""
+    n, m = a.shape[0], b.shape[0]
+    if k >= max(n, m):
+        r2, c2 = _candidates(a, b, k)
+        graph.add(np.concatenate([bi, r2]), np.concatenate([bj, c2]), near=(
+            np.zeros((n, 0), np.int64), np.zeros((m, 0), np.int64)))
+    else:
+        graph.add(bi, bj, near=_near_lists(a, b, k, trees))
 
 
 def _early_widening(a, b, dA, state, graph, eps, k, widen, nonlocal_share, trees):
     """Widening decided part-way through the first auction (at eps = ``DECIDE`` x the
     largest cost, where the share of rows far off has settled): if more than
     ``nonlocal_share`` of the rows can gain over eps from an arc outside the graph, the
-    graph widened to ``widen`` x k neighbours plus those arcs, as (k, graph, largest
-    violation, note); else None (the auction goes on as if it had not paused)."""
+    graph is widened (in place) to ``widen`` x k neighbours plus those arcs, and this
+    returns (k, largest violation, note); else None (the auction goes on as if it had not
+    paused)."""
     from ._auction import cheapest
 
     n, m = a.shape[0], b.shape[0]
     q = state[0]
-    u = cheapest(n, *graph[:3], q, dA)
+    u = cheapest(n, *graph.arrays[:4], q, dA)
     row_viol, bi, bj = _certify(a, b, -u, q, trees[1], per_row=16)
     far = int(np.count_nonzero(row_viol > eps))
     if far <= nonlocal_share * n:
         return None
     k = _wider(k, widen, n, m)
-    r2, c2 = _candidates(a, b, k, trees)
-    graph = _grow(n, m, a, b, graph, np.concatenate([bi, r2]), np.concatenate([bj, c2]))
-    return k, graph, float(row_viol.max()), f"not local at eps {eps:.3g} ({far} rows far off), k -> {k}"
+    _widen(a, b, graph, bi, bj, k, trees)
+    return k, float(row_viol.max()), f"not local at eps {eps:.3g} ({far} rows far off), k -> {k}"
 
 
 def _wider(k, widen, n, m):
@@ -512,6 +584,7 @@ def _ssp_or_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen,
     info.rounds += side.rounds
     info.n_augmentations += side.n_augmentations
     info.n_candidates = side.n_candidates or info.n_candidates
+    info.checks += side.checks
     info.notes.extend(side.notes)
     if out["value"] is not None:
         info.value, info.gap_bound, info.lower_bound = side.value, side.gap_bound, side.lower_bound
