@@ -282,8 +282,9 @@ def test_certificate_same_for_any_thread_count(restore_threads):
 
 def test_solver_race_gives_the_sequential_result(monkeypatch, restore_threads):
     """With two threads the auction starts beside SSP (here from any size): the same value
-    and the same record as one thread, for a local pair (SSP's result) and a non-local one
-    (the auction's)."""
+    and the same record as one thread, for a local pair (SSP's result), a non-local one
+    (the auction's: SSP is stopped, its part left out) and a local one whose SSP budget
+    runs out (SSP's attempt, then the auction)."""
     from packings.topology import distances as D
     from packings.topology.synthetic import perturb_network
 
@@ -294,17 +295,23 @@ def test_solver_race_gives_the_sequential_result(monkeypatch, restore_threads):
     near = T.diagrams(*perturb_network(i, j, fn, rel=0.001, n_change=2, seed=22)[:3])[1]
     far = (T.diagrams(*_net(2778, 2010)[:3])[1], T.diagrams(*_net(2778, 2030)[:3])[1])
     paths = []
-    for a, b in ((base, near), far):
+    for (a, b), budget in (((base, near), D.CR_BUDGET), (far, D.CR_BUDGET), ((base, near), 0)):
+        monkeypatch.setattr(D, "CR_BUDGET", budget)
         runs = []
         for n_threads in (1, 2):
             _threads(n_threads)
             runs.append(T.wasserstein(a, b, method="sparse", return_info=True))
         (v1, i1), (v2, i2) = runs
         assert v1 == v2 and i1.notes == i2.notes and i1.rounds == i2.rounds
-        assert i1.gap_bound <= 1e-11 * v1**2  # certified exact
-        paths.append(any("work budget" in s for s in i1.notes))
-    assert paths == [False, True]  # SSP won the first race, the auction the second
-    assert any("not local" in s for s in i1.notes)  # the auction used the widened lists
+        assert i1.n_augmentations == i2.n_augmentations and i1.checks == i2.checks
+        assert i1.lower_bound <= v1
+        ref, _ = D._w2_sparse(*D._order_pair(a, b), init="column")  # exact SSP, no budget
+        assert abs(v1 - ref) <= 1e-11 * ref
+        paths.append((any("work budget" in s for s in i1.notes),
+                      any("not local" in s for s in i1.notes), i1.checks > 0 or i1.rounds > 1))
+    assert paths[0][:2] == (False, False)  # SSP alone
+    assert paths[1] == (False, True, True)  # the auction alone, on the widened graph
+    assert paths[2][:2] == (True, False)  # SSP gave up, the auction went on
 
 
 def test_solver_race_reraises_auction_errors(monkeypatch, restore_threads):

@@ -326,7 +326,8 @@ def _shortest_path(s, n, m, nS, indptr, indices, cost, dA, dB, mateA, mateB, cos
 
 
 @njit(cache=True, nogil=True)
-def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm, budget=-1):
+def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm, budget=-1,
+                           stop=None):
     """Solve on the candidate graph.  ``state = (mateA, mateB, costB, piS, piT, fbox)``
     is updated in place; with ``warm`` it must hold a flow that satisfies the reduced-cost
     conditions (free rows allowed), otherwise it is initialised by column reduction.
@@ -335,7 +336,8 @@ def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm, bud
     or -1; costB[j] the cost of the arc carrying flow into B_j; fbox[0] = flow DS -> DT.
     Returns (number of augmentations, f, work) with work = number of nodes touched by all
     searches; with ``budget`` >= 0 the solve stops (n_aug = -1, state consistent but not
-    optimal) once work exceeds it.  fbox is not reliably written back by Numba when it
+    optimal) once work exceeds it, or once ``stop[0]`` is set (another thread found the
+    matching not local).  fbox is not reliably written back by Numba when it
     arrives inside a tuple, so the caller stores f itself."""
     mateA, mateB, costB, piS, piT, fbox = state
     if not warm:
@@ -455,7 +457,7 @@ def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm, bud
                 predS[c] = -1
             else:
                 predT[c - nS] = -1
-        if budget >= 0 and work > budget:
+        if budget >= 0 and (work > budget or (stop is not None and stop[0] != 0)):
             fbox[0] = f
             return -1, f, work
     fbox[0] = f

@@ -36,6 +36,7 @@ DECIDE = 1e-6  # eps (x the largest cost) at which the first auction checks its 
 RACE_NODES = 4000  # from this many points on, the auction starts beside SSP (2+ threads)
 AHEAD_NODES = 10_000  # ... and from this many the widened neighbours are found ahead
 CG_EVERY = 64.0  # a warm auction certifies (column generation) each time eps falls by this
+CG_FROM = 1e-4  # ... once eps is below this x the largest cost
 GRAPH_PAD = 16  # free slots per row and column of the auction's graph for new arcs
 
 # Numba's default (workqueue) threading layer must not enter parallel kernels from two
@@ -264,8 +265,9 @@ class _AuctionGraph:
         from ._graph import padded
 
         self.a, self.b = a, b
+        self.pad = GRAPH_PAD
         indptr, indices, cost, _ = _csr(a.shape[0], b.shape[0], rows, cols, a, b)
-        self.arrays = padded(b.shape[0], indptr, indices, cost, GRAPH_PAD)
+        self.arrays = padded(b.shape[0], indptr, indices, cost, self.pad)
 
     @property
     def n_arcs(self) -> int:
@@ -278,11 +280,14 @@ class _AuctionGraph:
 
     def add(self, bi, bj, near=None):
         """Add the arcs (bi, bj), and with ``near`` = (ib, ia) the nearest-neighbour arcs of
-        those lists; in place while the free slots suffice, else rebuilt (padded again)."""
+        those lists; in place while the free slots suffice, else rebuilt (padded again, with
+        twice the free slots when they did not suffice)."""
         from ._graph import add_in_place, padded, union
 
-        if near is None and add_in_place(*self.arrays, bi, bj, self.a, self.b) >= 0:
-            return
+        if near is None:
+            if add_in_place(*self.arrays, bi, bj, self.a, self.b) >= 0:
+                return
+            self.pad = min(2 * self.pad, 4 * GRAPH_PAD)
         n, m = self.a.shape[0], self.b.shape[0]
         none = np.zeros((n, 0), np.int64), np.zeros((m, 0), np.int64)
         ib, ia = none if near is None else near
@@ -290,7 +295,7 @@ class _AuctionGraph:
         indptr, indices, cost = union(n, m, np.ascontiguousarray(ib), np.ascontiguousarray(ia),
                                       rs, re, idx, np.ascontiguousarray(bi, dtype=np.int64),
                                       np.ascontiguousarray(bj, dtype=np.int64), self.a, self.b)
-        self.arrays = padded(m, indptr, indices, cost, GRAPH_PAD)
+        self.arrays = padded(m, indptr, indices, cost, self.pad)
 
 
 def _auction_bound(a, b, dA, dB, state, graph, per_row, tree):
@@ -316,9 +321,12 @@ def _auction_bound(a, b, dA, dB, state, graph, per_row, tree):
     return primal, lower, bi, bj, float(row_viol.max()) if row_viol.size else 0.0, resolution
 
 
-def _warm_solve(a, b, dA, dB, state, graph, eps, redo, rtol, budget, stop, tree, per_row):
+def _warm_solve(a, b, dA, dB, state, graph, eps, redo, rtol, budget, stop, tree, per_row,
+                top):
     """Warm auction from ``eps`` (the rows ``redo`` rebid) down to the final eps, with
-    column generation on the way: every ``CG_EVERY`` x lower eps it pauses, certifies and
+    column generation on the way: below ``CG_FROM`` x ``top`` (the largest cost; above it
+    the prices are too coarse for the arcs to last), every ``CG_EVERY`` x lower eps it
+    pauses, certifies and
     writes the violating arcs into the graph; their rows rebid in the next phase, at an
     eps raised to the largest violation / ``AUCTION_THETA`` when that is more than
     ``AUCTION_THETA`` x eps (a small eps against a large violation starts price wars).
@@ -331,7 +339,7 @@ def _warm_solve(a, b, dA, dB, state, graph, eps, redo, rtol, budget, stop, tree,
     while True:
         more, eps, _, paused = auction(n, m, *graph.arrays, dA, dB, state, eps, AUCTION_THETA,
                                        0.25 * rtol, True, redo, budget - bids, stop,
-                                       eps / CG_EVERY, True)
+                                       min(eps / CG_EVERY, CG_FROM * top), True)
         if more < 0:
             return more, eps, checks
         bids += more
@@ -348,14 +356,16 @@ def _warm_solve(a, b, dA, dB, state, graph, eps, redo, rtol, budget, stop, tree,
 
 
 def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, nonlocal_share,
-                trees=None, stop=None):
+                trees=None, stop=None, on_verdict=None):
     """Exact W2 by the forward-reverse auction (``_auction.py``) with column generation:
     solve on the candidate graph to eps-optimality, certify over the complete graph, add
     the violating arcs, rebid the rows that have them (:func:`_warm_solve`, which also
     certifies on the way down).  In the first ``WIDEN_ROUNDS`` rounds, when more than
     ``nonlocal_share`` of the rows violate, the graph is widened to ``widen`` x k
-    neighbours (both ways) at once and every row rebids.  Returns the value, or None when
-    the bid budget runs out (price wars of tied points) or no violating arc is left."""
+    neighbours (both ways) at once and every row rebids.  ``on_verdict(far)`` is called
+    with the outcome of the locality check of the first solve (True: not local); the
+    auction stops (None) if it returns False.  Returns the value, or None when the bid
+    budget runs out (price wars of tied points) or no violating arc is left."""
     from ._auction import auction
 
     n, m = a.shape[0], b.shape[0]
@@ -374,6 +384,8 @@ def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, non
     redo = None  # None: round 1 is the cold solve (not widened)
     if paused:
         wide = _early_widening(a, b, dA, state, graph, eps, k, widen, nonlocal_share, trees)
+        if on_verdict is not None and not on_verdict(wide is not None):
+            return None  # local: SSP settled it
         if wide is not None:
             k, viol, note = wide
             info.n_augmentations += int(bids)
@@ -386,7 +398,7 @@ def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, non
     for rnd in range(1, max_rounds + 1):
         if redo is not None:
             bids, eps, checks = _warm_solve(a, b, dA, dB, state, graph, eps, redo, rtol,
-                                            budget, stop, tree, per_row)
+                                            budget, stop, tree, per_row, c_top)
             info.checks += checks
         if bids == -2:
             return None  # stopped: SSP solved it
@@ -459,7 +471,7 @@ def _wider(k, widen, n, m):
     return max(n, m) if 2 * k >= max(n, m) else k  # the complete graph: nothing to add
 
 
-def _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, budget, tree=None):
+def _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, budget, tree=None, stop=None):
     """Exact W2 by successive shortest paths (``_ssp.py``) on the candidate graph, with the
     certificate and column generation (warm rounds: rows with a new arc of negative reduced
     cost are freed, SSP re-routes them).  With ``budget`` only one round, under a work
@@ -504,7 +516,7 @@ def _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, budget, tree=None
             auction_init(n, m, indptr, indices, cost, dA, dB, state, 0.003 * mc, 0.003 * mc,
                          10.0, 100 * (n + m) + 10 * indices.size, True)
         n_aug, f, _ = solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state,
-                                             rnd > 1, limit if rnd == 1 else -1)
+                                             rnd > 1, limit if rnd == 1 else -1, stop)
         state[5][0] = f
         if n_aug < 0:
             info.notes.append("ssp: work budget of a local matching exceeded")
@@ -535,60 +547,121 @@ def _racing(nodes):
     return numba.get_num_threads() >= 2 and nodes >= RACE_NODES
 
 
+def _merge(info, part):
+    info.rounds += part.rounds
+    info.n_augmentations += part.n_augmentations
+    info.n_candidates = part.n_candidates or info.n_candidates
+    info.checks += part.checks
+    info.notes.extend(part.notes)
+    if part.value == part.value:  # not NaN: the part gave the value
+        info.value, info.gap_bound, info.lower_bound = part.value, part.gap_bound, part.lower_bound
+
+
 def _ssp_or_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen,
                     nonlocal_share, trees):
-    """SSP under the work budget of a local matching; where that runs out, the auction.
-    Returns (value or None, whether the budget ran out).  With two or more Numba threads
-    and at least ``RACE_NODES`` points the auction starts at once on a second thread and is
-    stopped if SSP succeeds: the same value (SSP's whenever its budget holds), without the
-    wait for a failing SSP attempt."""
+    """SSP under the work budget of a local matching, or the auction.  Returns (value or
+    None, whether SSP's budget ran out or SSP was not used).
 
-    def auction(inf, stop=None):
+    Below ``RACE_NODES`` points: SSP, and where its budget runs out, the auction.  From
+    ``RACE_NODES`` on the auction's locality check decides (part-way through its first
+    solve, `_w2_auction`): not local, the auction alone; local, SSP under its budget, then
+    the auction if that runs out (or SSP alone if the auction stopped before its check).
+    With two or more Numba threads the two run side by side from the start and the loser
+    is stopped: the same value and record as with one thread, without the wait for a
+    failing SSP attempt or for the check."""
+    n, m = a.shape[0], b.shape[0]
+
+    def ssp(inf, stop=None):
+        return _w2_ssp(a, b, rows, cols, inf, rtol, max_rounds, per_row, True, trees[1], stop)
+
+    def auction(inf, stop=None, on_verdict=None):
         return _w2_auction(a, b, rows, cols, inf, k, rtol, max_rounds, per_row, widen,
-                           nonlocal_share, trees, stop)
+                           nonlocal_share, trees, stop, on_verdict)
 
-    if not _racing(a.shape[0] + b.shape[0]):
-        val, exceeded = _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, True,
-                                trees[1])
+    if n + m < RACE_NODES or not (widen > 1 and k < max(n, m)):
+        val, exceeded = ssp(info)
         if val is None and exceeded:
             val = auction(info)
         return val, exceeded
+    parts = {"ssp": W2Info(method="sparse", value=float("nan"), lower_bound=0.0),
+             "auction": W2Info(method="sparse", value=float("nan"), lower_bound=0.0)}
+    out = _race(ssp, auction, parts) if _racing(n + m) else _in_turn(ssp, auction, parts)
+    far, (sval, exceeded), aval = out
+    if far:
+        _merge(info, parts["auction"])
+        return aval, True
+    _merge(info, parts["ssp"])
+    if not (sval is None and exceeded):
+        return sval, exceeded
+    _merge(info, parts["auction"])
+    return aval, exceeded
+
+
+def _in_turn(ssp, auction, parts):
+    """One thread: the auction to its locality check, then SSP if local (see
+    `_ssp_or_auction`).  Returns (not local, (SSP value, its budget ran out), auction
+    value)."""
+    box = {}
+
+    def on_verdict(far):
+        box["far"] = far
+        if far:
+            return True
+        box["ssp"] = ssp(parts["ssp"])
+        sval, exceeded = box["ssp"]
+        return sval is None and exceeded  # the auction goes on only if SSP gave up
+
+    aval = auction(parts["auction"], None, on_verdict)
+    if "ssp" not in box and not box.get("far", False):
+        box["ssp"] = ssp(parts["ssp"])  # the auction stopped before its check
+    return box.get("far", False), box.get("ssp", (None, True)), aval
+
+
+def _race(ssp, auction, parts):
+    """Two threads: the auction on a second thread beside SSP (see `_ssp_or_auction`); SSP
+    is stopped when the auction's check finds the matching not local, the auction when
+    SSP settled a local one.  Returns as `_in_turn`."""
     import numba
 
-    stop = np.zeros(1, np.int8)
-    side = W2Info(method="sparse", value=float("nan"), lower_bound=0.0)
-    out = {}
+    stop_ssp, stop_auction = np.zeros(1, np.int8), np.zeros(1, np.int8)
+    decided = threading.Event()
+    box = {"far": False}
     threads = numba.get_num_threads()
+
+    def on_verdict(far):
+        box["far"] = far
+        if far:
+            stop_ssp[0] = 1
+        decided.set()
+        return True
 
     def run():
         try:
             numba.set_num_threads(threads)  # the caller's share (the setting is per thread)
-            out["value"] = auction(side, stop)
+            box["auction"] = auction(parts["auction"], stop_auction, on_verdict)
         except BaseException as exc:  # re-raised in the calling thread
-            out["error"] = exc
+            box["error"] = exc
+        finally:
+            decided.set()
 
     worker = threading.Thread(target=run, name="w2-auction", daemon=True)
     worker.start()
-    val, exceeded = None, False
     try:
-        val, exceeded = _w2_ssp(a, b, rows, cols, info, rtol, max_rounds, per_row, True,
-                                trees[1])
-    finally:
-        if not (val is None and exceeded):
-            stop[0] = 1
+        sres = ssp(parts["ssp"], stop_ssp)
+        decided.wait()
+    except BaseException:
+        stop_auction[0] = 1
         worker.join()
-    if not (val is None and exceeded):
-        return val, exceeded
-    if "error" in out:
-        raise out["error"]
-    info.rounds += side.rounds
-    info.n_augmentations += side.n_augmentations
-    info.n_candidates = side.n_candidates or info.n_candidates
-    info.checks += side.checks
-    info.notes.extend(side.notes)
-    if out["value"] is not None:
-        info.value, info.gap_bound, info.lower_bound = side.value, side.gap_bound, side.lower_bound
-    return out["value"], exceeded
+        raise
+    if not box["far"] and not (sres[0] is None and sres[1]):
+        stop_auction[0] = 1  # SSP settled a local matching
+    worker.join()
+    if "error" in box:
+        raise box["error"]
+    if box["far"]:
+        sres = (None, True)
+        parts["ssp"] = W2Info(method="sparse", value=float("nan"), lower_bound=0.0)
+    return box["far"], sres, box.get("auction")
 
 
 def _w2_sparse(a, b, k=32, rtol=1e-11, max_rounds=60, per_row=16, init="auction",
