@@ -57,7 +57,9 @@ def _path(info):
         return info.method
     if any(n.startswith("auction: certificate not closed") for n in info.notes):
         return "ssp after auction"
-    return "auction" if any("work budget" in n for n in info.notes) else "ssp"
+    # the auction: SSP's budget ran out, or the auction's locality check found the pair
+    # not local (then SSP's attempt is left out of the record)
+    return "auction" if any("work budget" in n or "not local" in n for n in info.notes) else "ssp"
 
 
 def bench_construction(n=4096, reps=5):

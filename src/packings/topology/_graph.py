@@ -1,5 +1,6 @@
 """Numba kernels: the candidate graph of the sparse W2 solvers in CSR (by A row, columns
-ascending, no duplicate arcs) and its column view, built by counting sorts in O(arcs)."""
+ascending, no duplicate arcs; SSP), and the padded graph with its column view (the
+auction), built by counting sorts in O(arcs)."""
 
 from __future__ import annotations
 
@@ -44,26 +45,6 @@ def csr(n, rows, cols, a, b):
             cost[e] = dx * dx + dy * dy
             arc_row[e] = i
     return indptr, indices, cost, arc_row
-
-
-@njit(cache=True, nogil=True)
-def csc(m, indptr, indices, cost):
-    """Column view of a CSR graph: (column pointers, rows ascending, costs)."""
-    cptr = np.zeros(m + 1, np.int64)
-    for e in range(indices.size):
-        cptr[indices[e] + 1] += 1
-    for j in range(m):
-        cptr[j + 1] += cptr[j]
-    fill = cptr[:m].copy()
-    crow = np.empty(indices.size, np.int64)
-    ccost = np.empty(indices.size)
-    for i in range(indptr.size - 1):
-        for e in range(indptr[i], indptr[i + 1]):
-            j = indices[e]
-            crow[fill[j]] = i
-            ccost[fill[j]] = cost[e]
-            fill[j] += 1
-    return cptr, crow, ccost
 
 
 @njit(cache=True, nogil=True)
@@ -138,7 +119,7 @@ def padded(m, indptr, indices, cost, pad):
     counts = indptr[1:] - indptr[:-1]
     rs = _layout(counts, pad)
     re = rs[:n] + counts
-    idx = np.zeros(rs[n], np.int64)
+    idx = np.zeros(rs[n], np.int32)
     cst = np.full(rs[n], np.inf)
     ccount = np.zeros(m, np.int64)
     for i in range(n):
@@ -150,7 +131,7 @@ def padded(m, indptr, indices, cost, pad):
             ccount[indices[e]] += 1
     cs = _layout(ccount, pad)
     ce = cs[:m].copy()
-    crow = np.zeros(cs[m], np.int64)
+    crow = np.zeros(cs[m], np.int32)
     ccost = np.full(cs[m], np.inf)
     for i in range(n):
         for e in range(indptr[i], indptr[i + 1]):

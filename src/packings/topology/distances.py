@@ -326,10 +326,10 @@ def _warm_solve(a, b, dA, dB, state, graph, eps, redo, rtol, budget, stop, tree,
     """Warm auction from ``eps`` (the rows ``redo`` rebid) down to the final eps, with
     column generation on the way: below ``CG_FROM`` x ``top`` (the largest cost; above it
     the prices are too coarse for the arcs to last), every ``CG_EVERY`` x lower eps it
-    pauses, certifies and
-    writes the violating arcs into the graph; their rows rebid in the next phase, at an
-    eps raised to the largest violation / ``AUCTION_THETA`` when that is more than
-    ``AUCTION_THETA`` x eps (a small eps against a large violation starts price wars).
+    pauses, certifies and writes the violating arcs into the graph; their rows rebid in
+    the next phase, at an eps raised to the largest violation / ``AUCTION_THETA`` when
+    that is more than ``AUCTION_THETA`` x eps (a small eps against a large violation
+    starts price wars).
     Returns (bids, or -1 / -2 as the kernel, final eps, certificates made)."""
     from ._auction import auction, cheapest
 
