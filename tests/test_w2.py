@@ -407,8 +407,9 @@ def test_auction_kernel_warm_pause_and_resume_is_bit_identical():
 
 
 def test_padded_graph_adds_arcs_in_place_and_rebuilds_when_full():
-    """Arcs written into the free slots, or the graph rebuilt when a row or column is full:
-    the same arc set (no duplicates) and its costs either way, rows and columns agreeing."""
+    """Arcs written into the free slots, the column view rebuilt when only a column is
+    full, the graph rebuilt when a row is: the same arc set (no duplicates) and its costs
+    either way, rows and columns agreeing."""
     from packings.topology import distances as D
 
     rng = np.random.default_rng(12)
@@ -435,6 +436,12 @@ def test_padded_graph_adds_arcs_in_place_and_rebuilds_when_full():
     g.add(bi, bj)
     want |= set(zip(bi.tolist(), bj.tolist(), strict=True))
     assert arcs(g) == want and g.arrays[2].size == size  # in place
+    bi = np.arange(20, 20 + D.GRAPH_PAD + 5)
+    bj = np.full(bi.size, m - 1)
+    crow_size = g.arrays[6].size
+    g.add(bi, bj)  # more than the free slots of column m - 1: its view rebuilt, rows in place
+    want |= set(zip(bi.tolist(), bj.tolist(), strict=True))
+    assert arcs(g) == want and g.arrays[2].size == size and g.arrays[6].size > crow_size
     bi = np.full(D.GRAPH_PAD + 3, 9)
     bj = np.arange(D.GRAPH_PAD + 3) % m
     g.add(bi, bj)  # more than the free slots of row 9: rebuilt

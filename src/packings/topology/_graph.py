@@ -121,24 +121,13 @@ def padded(m, indptr, indices, cost, pad):
     re = rs[:n] + counts
     idx = np.zeros(rs[n], np.int32)
     cst = np.full(rs[n], np.inf)
-    ccount = np.zeros(m, np.int64)
     for i in range(n):
         o = rs[i]
         for e in range(indptr[i], indptr[i + 1]):
             idx[o] = indices[e]
             cst[o] = cost[e]
             o += 1
-            ccount[indices[e]] += 1
-    cs = _layout(ccount, pad)
-    ce = cs[:m].copy()
-    crow = np.zeros(cs[m], np.int32)
-    ccost = np.full(cs[m], np.inf)
-    for i in range(n):
-        for e in range(indptr[i], indptr[i + 1]):
-            j = indices[e]
-            crow[ce[j]] = i
-            ccost[ce[j]] = cost[e]
-            ce[j] += 1
+    cs, ce, crow, ccost = column_view(m, rs, re, idx, cst, pad)
     return rs, re, idx, cst, cs, ce, crow, ccost
 
 
@@ -151,10 +140,11 @@ def _has(idx, lo, hi, j):
 
 
 @njit(cache=True, nogil=True)
-def add_in_place(rs, re, idx, cst, cs, ce, crow, ccost, bi, bj, a, b):
-    """Write the arcs (bi[e], bj[e]) not yet in the padded graph into its free slots.
-    Returns how many were added, or -1 (graph unchanged) when a row or a column has too
-    few free slots."""
+def add_in_place(rs, re, idx, cst, cs, ce, crow, ccost, bi, bj, a, b, columns=True):
+    """Write the arcs (bi[e], bj[e]) not yet in the padded graph into its free slots (with
+    ``columns`` False, into the rows only: the caller rebuilds the column view).  Returns
+    how many were added, or (graph unchanged) -1 when a row, -2 when a column has too few
+    free slots."""
     n, m = re.size, ce.size
     need_r = np.zeros(n, np.int64)
     need_c = np.zeros(m, np.int64)
@@ -164,9 +154,10 @@ def add_in_place(rs, re, idx, cst, cs, ce, crow, ccost, bi, bj, a, b):
     for i in range(n):
         if re[i] + need_r[i] > rs[i + 1]:
             return -1
-    for j in range(m):
-        if ce[j] + need_c[j] > cs[j + 1]:
-            return -1
+    if columns:
+        for j in range(m):
+            if ce[j] + need_c[j] > cs[j + 1]:
+                return -2
     added = 0
     for e in range(bi.size):
         i, j = bi[e], bj[e]
@@ -178,11 +169,34 @@ def add_in_place(rs, re, idx, cst, cs, ce, crow, ccost, bi, bj, a, b):
         idx[re[i]] = j
         cst[re[i]] = c
         re[i] += 1
-        crow[ce[j]] = i
-        ccost[ce[j]] = c
-        ce[j] += 1
+        if columns:
+            crow[ce[j]] = i
+            ccost[ce[j]] = c
+            ce[j] += 1
         added += 1
     return added
+
+
+@njit(cache=True, nogil=True)
+def column_view(m, rs, re, idx, cst, pad):
+    """The padded column view of a padded graph's rows: (cs, ce, crow, ccost), ``pad``
+    free slots per column."""
+    n = re.size
+    ccount = np.zeros(m, np.int64)
+    for i in range(n):
+        for e in range(rs[i], re[i]):
+            ccount[idx[e]] += 1
+    cs = _layout(ccount, pad)
+    ce = cs[:m].copy()
+    crow = np.zeros(cs[m], np.int32)
+    ccost = np.full(cs[m], np.inf)
+    for i in range(n):
+        for e in range(rs[i], re[i]):
+            j = idx[e]
+            crow[ce[j]] = i
+            ccost[ce[j]] = cst[e]
+            ce[j] += 1
+    return cs, ce, crow, ccost
 
 
 @njit(cache=True, nogil=True)

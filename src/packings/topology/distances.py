@@ -281,13 +281,21 @@ class _AuctionGraph:
     def add(self, bi, bj, near=None):
         """Add the arcs (bi, bj), and with ``near`` = (ib, ia) the nearest-neighbour arcs of
         those lists; in place while the free slots suffice, else rebuilt (padded again, with
-        twice the free slots when they did not suffice)."""
-        from ._graph import add_in_place, padded, union
+        twice the free slots when they did not suffice; only the column view when the rows
+        had room)."""
+        from ._graph import add_in_place, column_view, padded, union
 
         if near is None:
-            if add_in_place(*self.arrays, bi, bj, self.a, self.b) >= 0:
+            done = add_in_place(*self.arrays, bi, bj, self.a, self.b)
+            if done >= 0:
                 return
             self.pad = min(2 * self.pad, 4 * GRAPH_PAD)
+            if done == -2:  # the rows have room: only the column view is rebuilt
+                add_in_place(*self.arrays, bi, bj, self.a, self.b, False)
+                rs, re, idx, cost = self.arrays[:4]
+                self.arrays = self.arrays[:4] + column_view(self.b.shape[0], rs, re, idx,
+                                                            cost, self.pad)
+                return
         n, m = self.a.shape[0], self.b.shape[0]
         none = np.zeros((n, 0), np.int64), np.zeros((m, 0), np.int64)
         ib, ia = none if near is None else near
