@@ -194,7 +194,7 @@ def test_auction_kernel_keeps_complementary_slackness():
     graph = _AuctionGraph(a, b, rows, cols)
     q, asg, own, pay = state = (dB.copy(), np.full(n, -1, np.int64), np.full(m, -1, np.int64),
                                 np.zeros(n))
-    bids, eps, phases, _ = auction(n, m, *graph.arrays, dA, dB, state, 0.25 * dA.max(), 8.0,
+    bids, eps, phases, _ = auction(n, m, *graph.arrays, a, b, dA, dB, state, 0.25 * dA.max(), 8.0,
                                    1e-12, False, np.zeros(0, np.int64), 10**8)
     assert bids > 0 and phases > 1
     indptr, indices, cost, rows = _csr(n, m, rows, cols, a, b)
@@ -339,7 +339,7 @@ def test_auction_kernel_stops_on_request():
     dA, dB = _diag_cost(a), _diag_cost(b)
     graph = _AuctionGraph(a, b, *_candidates(a, b, 8))
     state = (dB.copy(), np.full(n, -1, np.int64), np.full(m, -1, np.int64), np.zeros(n))
-    bids, _, phases, _ = auction(n, m, *graph.arrays, dA, dB, state, 0.25 * dA.max(), 8.0,
+    bids, _, phases, _ = auction(n, m, *graph.arrays, a, b, dA, dB, state, 0.25 * dA.max(), 8.0,
                                  1e-12, False, np.zeros(0, np.int64), 10**7,
                                  np.ones(1, np.int8))
     assert bids == -2 and phases == 0
@@ -360,11 +360,11 @@ def test_auction_kernel_pause_and_resume_is_bit_identical():
     states = []
     for pause in (0.0, 1e-6 * dA.max()):
         state = (dB.copy(), np.full(n, -1, np.int64), np.full(m, -1, np.int64), np.zeros(n))
-        bids, eps, _, paused = auction(n, m, *graph, dA, dB, state, 0.25 * dA.max(), 8.0,
+        bids, eps, _, paused = auction(n, m, *graph, a, b, dA, dB, state, 0.25 * dA.max(), 8.0,
                                        1e-12, False, none, 10**8, None, pause)
         assert paused == (pause > 0)
         if paused:
-            more, eps, _, paused = auction(n, m, *graph, dA, dB, state, eps, 8.0, 1e-12, False,
+            more, eps, _, paused = auction(n, m, *graph, a, b, dA, dB, state, eps, 8.0, 1e-12, False,
                                            none, 10**8, None, 0.0, True)
             bids += more
             assert not paused
@@ -386,14 +386,14 @@ def test_auction_kernel_warm_pause_and_resume_is_bit_identical():
     graph = _AuctionGraph(a, b, *_candidates(a, b, 8)).arrays
     none = np.zeros(0, np.int64)
     cold = (dB.copy(), np.full(n, -1, np.int64), np.full(m, -1, np.int64), np.zeros(n))
-    auction(n, m, *graph, dA, dB, cold, 0.25 * dA.max(), 8.0, 1e-6, False, none, 10**8)
+    auction(n, m, *graph, a, b, dA, dB, cold, 0.25 * dA.max(), 8.0, 1e-6, False, none, 10**8)
     redo = np.arange(0, n, 7)
     states = []
     for pause in (False, True):
         state = tuple(x.copy() for x in cold)
         eps, rows, bids, stops = 1e-2 * dA.max(), redo, 0, 0
         while True:
-            more, eps, _, paused = auction(n, m, *graph, dA, dB, state, eps, 8.0, 1e-12, True,
+            more, eps, _, paused = auction(n, m, *graph, a, b, dA, dB, state, eps, 8.0, 1e-12, True,
                                            rows, 10**8, None, eps / 64 if pause else 0.0,
                                            True)
             bids, rows = bids + more, none
@@ -406,10 +406,32 @@ def test_auction_kernel_warm_pause_and_resume_is_bit_identical():
         assert np.array_equal(x, y)
 
 
+def test_auction_costs_from_points_equal_the_stored_costs():
+    """The auction's graph holds no costs: the kernels' cost of an arc is bit for bit the
+    cost SSP stores for it, so both solvers and the certificate see one problem."""
+    from packings.topology._auction import cheapest
+    from packings.topology._graph import arc_cost
+    from packings.topology.distances import _AuctionGraph, _candidates, _csr
+
+    rng = np.random.default_rng(13)
+    a, b = random_diagram(rng, 120), random_diagram(rng, 110)
+    rows, cols = _candidates(a, b, 6)
+    _, indices, cost, arc_row = _csr(len(a), len(b), rows, cols, a, b)
+    got = np.array([arc_cost(a, b, int(i), int(j)) for i, j in zip(arc_row, indices,
+                                                                     strict=True)])
+    assert np.array_equal(got, cost)
+    q = rng.uniform(0, 1, len(b))
+    dA = np.full(len(a), np.inf)
+    best = np.full(len(a), np.inf)
+    np.minimum.at(best, arc_row, cost - q[indices])
+    graph = _AuctionGraph(a, b, rows, cols)
+    assert np.array_equal(cheapest(len(a), *graph.arrays[:3], a, b, q, dA), best)
+
+
 def test_padded_graph_adds_arcs_in_place_and_rebuilds_when_full():
     """Arcs written into the free slots, the column view rebuilt when only a column is
-    full, the graph rebuilt when a row is: the same arc set (no duplicates) and its costs
-    either way, rows and columns agreeing."""
+    full, the graph rebuilt when a row is: the same arc set (no duplicates) either way,
+    rows and columns agreeing."""
     from packings.topology import distances as D
 
     rng = np.random.default_rng(12)
@@ -417,15 +439,12 @@ def test_padded_graph_adds_arcs_in_place_and_rebuilds_when_full():
     n, m = len(a), len(b)
 
     def arcs(g):
-        rs, re, idx, cost, cs, ce, crow, ccost = g.arrays
-        by_row = {(i, int(idx[e])): cost[e] for i in range(n) for e in range(rs[i], re[i])}
-        by_col = {(int(crow[e]), j): ccost[e] for j in range(m) for e in range(cs[j], ce[j])}
-        assert by_row == by_col
-        assert sum(re - rs[:-1]) == len(by_row)  # no duplicates
-        for (i, j), c in by_row.items():  # (to 1 ulp: the kernels may fuse multiply-adds)
-            assert c == pytest.approx((a[i, 0] - b[j, 0]) ** 2 + (a[i, 1] - b[j, 1]) ** 2,
-                                      rel=4e-16, abs=1e-300)
-        return set(by_row)
+        rs, re, idx, cs, ce, crow = g.arrays
+        by_row = [(i, int(idx[e])) for i in range(n) for e in range(rs[i], re[i])]
+        by_col = {(int(crow[e]), j) for j in range(m) for e in range(cs[j], ce[j])}
+        assert set(by_row) == by_col
+        assert len(by_row) == len(by_col)  # no duplicates
+        return by_col
 
     rows, cols = D._candidates(a, b, 3)
     g = D._AuctionGraph(a, b, rows, cols)
@@ -438,10 +457,10 @@ def test_padded_graph_adds_arcs_in_place_and_rebuilds_when_full():
     assert arcs(g) == want and g.arrays[2].size == size  # in place
     bi = np.arange(20, 20 + D.GRAPH_PAD + 5)
     bj = np.full(bi.size, m - 1)
-    crow_size = g.arrays[6].size
+    crow_size = g.arrays[5].size
     g.add(bi, bj)  # more than the free slots of column m - 1: its view rebuilt, rows in place
     want |= set(zip(bi.tolist(), bj.tolist(), strict=True))
-    assert arcs(g) == want and g.arrays[2].size == size and g.arrays[6].size > crow_size
+    assert arcs(g) == want and g.arrays[2].size == size and g.arrays[5].size > crow_size
     bi = np.full(D.GRAPH_PAD + 3, 9)
     bj = np.arange(D.GRAPH_PAD + 3) % m
     g.add(bi, bj)  # more than the free slots of row 9: rebuilt

@@ -26,12 +26,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ._graph import arc_cost
+
 INF = np.inf
 FLOOR_ULPS = 8.0  # least eps, in units of round-off of the largest price: bids always move it
 
 
 @njit(cache=True, nogil=True)
-def _forward(i, m, rs, re, indices, cost, dA, q, asg, own, pay, eps):
+def _forward(i, m, rs, re, indices, a, b, dA, q, asg, own, pay, eps):
     """Bid of person i; returns the person it evicts (-1 none)."""
     w1 = dA[i]
     o1 = m
@@ -39,7 +41,7 @@ def _forward(i, m, rs, re, indices, cost, dA, q, asg, own, pay, eps):
     # branch-free best two (selects instead of jumps: about 2x faster, same result)
     for e in range(rs[i], re[i]):
         j = indices[e]
-        w = cost[e] - q[j]
+        w = arc_cost(a, b, i, j) - q[j]
         o1 = j if w < w1 else o1
         w2 = min(w2, max(w1, w))
         w1 = min(w1, w)
@@ -57,7 +59,7 @@ def _forward(i, m, rs, re, indices, cost, dA, q, asg, own, pay, eps):
 
 
 @njit(cache=True, nogil=True)
-def _reverse(j, m, cs, ce, crow, ccost, dB, q, asg, own, pay, eps):
+def _reverse(j, m, cs, ce, crow, a, b, dB, q, asg, own, pay, eps):
     """Reverse bid of the free B point j (q_j < dB_j: price > 0); returns the B point its
     new person leaves (-1 none: that person came from the diagonal, or j stays free at
     price 0)."""
@@ -67,10 +69,11 @@ def _reverse(j, m, cs, ce, crow, ccost, dB, q, asg, own, pay, eps):
     c1 = 0.0
     for e in range(cs[j], ce[j]):
         i = crow[e]
-        s = ccost[e] - pay[i]  # least potential q_j at which i gains nothing by moving
+        c = arc_cost(a, b, i, j)
+        s = c - pay[i]  # least potential q_j at which i gains nothing by moving
         better = s < s1
         i1 = i if better else i1
-        c1 = ccost[e] if better else c1
+        c1 = c if better else c1
         s2 = min(s2, max(s1, s))
         s1 = min(s1, s)
     new = s2 + eps
@@ -92,7 +95,7 @@ def _reverse(j, m, cs, ce, crow, ccost, dB, q, asg, own, pay, eps):
 
 
 @njit(cache=True, nogil=True)
-def _phase(n, m, rs, re, indices, cost, cs, ce, crow, ccost, dA, dB, q, asg, own, pay, eps,
+def _phase(n, m, rs, re, indices, cs, ce, crow, a, b, dA, dB, q, asg, own, pay, eps,
            stack, free_rows, nfree, budget):
     """Forward bids of the ``nfree`` persons in ``free_rows`` until all are placed, then
     reverse bids of the free B points with a positive price.  Returns the bids made."""
@@ -102,7 +105,7 @@ def _phase(n, m, rs, re, indices, cost, cs, ce, crow, ccost, dA, dB, q, asg, own
         stack[t] = free_rows[t]
     while ns > 0 and bids < budget:
         ns -= 1
-        old = _forward(stack[ns], m, rs, re, indices, cost, dA, q, asg, own, pay, eps)
+        old = _forward(stack[ns], m, rs, re, indices, a, b, dA, q, asg, own, pay, eps)
         bids += 1
         if old >= 0:
             stack[ns] = old
@@ -111,13 +114,13 @@ def _phase(n, m, rs, re, indices, cost, cs, ce, crow, ccost, dA, dB, q, asg, own
         if own[j] < 0 and q[j] < dB[j]:
             jj = j
             while jj >= 0 and bids < budget:
-                jj = _reverse(jj, m, cs, ce, crow, ccost, dB, q, asg, own, pay, eps)
+                jj = _reverse(jj, m, cs, ce, crow, a, b, dB, q, asg, own, pay, eps)
                 bids += 1
     return bids
 
 
 @njit(cache=True, nogil=True)
-def auction(n, m, rs, re, indices, cost, cs, ce, crow, ccost, dA, dB, state, eps0, theta,
+def auction(n, m, rs, re, indices, cs, ce, crow, a, b, dA, dB, state, eps0, theta,
             rel_gap, warm, rows, max_bids, stop=None, pause=0.0, resume=False):
     """Run the auction in place on ``state = (q, asg, own, pay)``: ``q[j] = dB_j - p_j``
     the B potentials, ``asg[i]`` the B point of A_i (m: the diagonal), ``own[j]`` the person
@@ -131,10 +134,11 @@ def auction(n, m, rs, re, indices, cost, cs, ce, crow, ccost, dA, dB, state, eps
     most ``pause`` (above the final one): it returns that eps, and a call with ``resume``
     (the same mode, state kept, that eps as ``eps0``, no ``rows``) goes on exactly as if it
     had not paused; a warm resume with ``rows`` also rebids those (the caller gave them new
-    arcs).  The graph: row i's arcs are ``indices[rs[i]:re[i]]`` (costs ``cost``), column
-    j's ``crow[cs[j]:ce[j]]`` (``ccost``).  Returns (bids, eps, phases, paused); bids = -1
-    when ``max_bids`` ran out, -2 when ``stop[0]`` was set (checked before every phase:
-    another thread no longer needs the result)."""
+    arcs).  The graph: row i's arcs are ``indices[rs[i]:re[i]]``, column j's
+    ``crow[cs[j]:ce[j]]``; their costs |a_i - b_j|^2 come from the points ``a``, ``b``.
+    Returns (bids, eps, phases, paused); bids = -1 when ``max_bids`` ran out, -2 when
+    ``stop[0]`` was set (checked before every phase: another thread no longer needs the
+    result)."""
     q, asg, own, pay = state
     stack = np.empty(max(n, 1), np.int64)
     free_rows = np.empty(max(n, 1), np.int64)
@@ -163,7 +167,7 @@ def auction(n, m, rs, re, indices, cost, cs, ce, crow, ccost, dA, dB, state, eps
                 else:  # later phases: rebid where eps-complementary slackness fails
                     best = dA[i]
                     for e in range(rs[i], re[i]):
-                        best = min(best, cost[e] - q[indices[e]])
+                        best = min(best, arc_cost(a, b, i, indices[e]) - q[indices[e]])
                     out = pay[i] - best > eps
                 if out:
                     o = asg[i]
@@ -178,7 +182,7 @@ def auction(n, m, rs, re, indices, cost, cs, ce, crow, ccost, dA, dB, state, eps
                 asg[i] = -1
                 free_rows[nfree] = i
                 nfree += 1
-        bids += _phase(n, m, rs, re, indices, cost, cs, ce, crow, ccost, dA, dB, q, asg, own,
+        bids += _phase(n, m, rs, re, indices, cs, ce, crow, a, b, dA, dB, q, asg, own,
                        pay, eps, stack, free_rows, nfree, max_bids - bids)
         phases += 1
         if bids >= max_bids:
@@ -207,12 +211,12 @@ def auction(n, m, rs, re, indices, cost, cs, ce, crow, ccost, dA, dB, state, eps
 
 
 @njit(cache=True, nogil=True)
-def cheapest(n, rs, re, indices, cost, q, dA):
+def cheapest(n, rs, re, indices, a, b, q, dA):
     """The cheapest option of every person: min(dA_i, min over its arcs of c_ij - q_j)."""
     u = dA[:n].copy()
     for i in range(n):
         best = u[i]
         for e in range(rs[i], re[i]):
-            best = min(best, cost[e] - q[indices[e]])
+            best = min(best, arc_cost(a, b, i, indices[e]) - q[indices[e]])
         u[i] = best
     return u

@@ -100,7 +100,26 @@ def csr_add(indptr, indices, cost, rows, cols, a, b):
 # Padded graphs of the auction: row i's arcs are ``indices[rs[i]:re[i]]``, with free slots up
 # to ``rs[i + 1]``; the column view likewise (``cs``, ``ce``; rows of a column in insertion
 # order).  Column generation then writes the few new arcs of a round in place instead of
-# rebuilding ~3 million arcs (and touching that much fresh memory) every round.
+# rebuilding ~3 million arcs (and touching that much fresh memory) every round.  The graph
+# holds no costs: the kernels compute them from the points (`arc_cost`), which reads 4
+# bytes per arc instead of 12 and halves the memory of the graph.
+
+
+@njit(cache=True, nogil=True, inline="always")
+def arc_cost(a, b, i, j):
+    """|a_i - b_j|^2, the same floating-point operations wherever an arc's cost is needed."""
+    dx = a[i, 0] - b[j, 0]
+    dy = a[i, 1] - b[j, 1]
+    return dx * dx + dy * dy
+
+
+@njit(cache=True, nogil=True)
+def max_arc_cost(rs, re, idx, a, b):
+    top = 0.0
+    for i in range(re.size):
+        for e in range(rs[i], re[i]):
+            top = max(top, arc_cost(a, b, i, idx[e]))
+    return top
 
 
 @njit(cache=True, nogil=True)
@@ -112,23 +131,21 @@ def _layout(counts, pad):
 
 
 @njit(cache=True, nogil=True)
-def padded(m, indptr, indices, cost, pad):
+def padded(m, indptr, indices, pad):
     """Padded copy of a CSR graph with its column view, ``pad`` free slots per row and per
-    column: (rs, re, indices, cost, cs, ce, crow, ccost)."""
+    column: (rs, re, indices, cs, ce, crow)."""
     n = indptr.size - 1
     counts = indptr[1:] - indptr[:-1]
     rs = _layout(counts, pad)
     re = rs[:n] + counts
     idx = np.zeros(rs[n], np.int32)
-    cst = np.full(rs[n], np.inf)
     for i in range(n):
         o = rs[i]
         for e in range(indptr[i], indptr[i + 1]):
             idx[o] = indices[e]
-            cst[o] = cost[e]
             o += 1
-    cs, ce, crow, ccost = column_view(m, rs, re, idx, cst, pad)
-    return rs, re, idx, cst, cs, ce, crow, ccost
+    cs, ce, crow = column_view(m, rs, re, idx, pad)
+    return rs, re, idx, cs, ce, crow
 
 
 @njit(cache=True, nogil=True)
@@ -140,7 +157,7 @@ def _has(idx, lo, hi, j):
 
 
 @njit(cache=True, nogil=True)
-def add_in_place(rs, re, idx, cst, cs, ce, crow, ccost, bi, bj, a, b, columns=True):
+def add_in_place(rs, re, idx, cs, ce, crow, bi, bj, columns=True):
     """Write the arcs (bi[e], bj[e]) not yet in the padded graph into its free slots (with
     ``columns`` False, into the rows only: the caller rebuilds the column view).  Returns
     how many were added, or (graph unchanged) -1 when a row, -2 when a column has too few
@@ -163,24 +180,19 @@ def add_in_place(rs, re, idx, cst, cs, ce, crow, ccost, bi, bj, a, b, columns=Tr
         i, j = bi[e], bj[e]
         if _has(idx, rs[i], re[i], j):
             continue
-        dx = a[i, 0] - b[j, 0]
-        dy = a[i, 1] - b[j, 1]
-        c = dx * dx + dy * dy
         idx[re[i]] = j
-        cst[re[i]] = c
         re[i] += 1
         if columns:
             crow[ce[j]] = i
-            ccost[ce[j]] = c
             ce[j] += 1
         added += 1
     return added
 
 
 @njit(cache=True, nogil=True)
-def column_view(m, rs, re, idx, cst, pad):
-    """The padded column view of a padded graph's rows: (cs, ce, crow, ccost), ``pad``
-    free slots per column."""
+def column_view(m, rs, re, idx, pad):
+    """The padded column view of a padded graph's rows: (cs, ce, crow), ``pad`` free slots
+    per column."""
     n = re.size
     ccount = np.zeros(m, np.int64)
     for i in range(n):
@@ -189,22 +201,20 @@ def column_view(m, rs, re, idx, cst, pad):
     cs = _layout(ccount, pad)
     ce = cs[:m].copy()
     crow = np.zeros(cs[m], np.int32)
-    ccost = np.full(cs[m], np.inf)
     for i in range(n):
         for e in range(rs[i], re[i]):
             j = idx[e]
             crow[ce[j]] = i
-            ccost[ce[j]] = cst[e]
             ce[j] += 1
-    return cs, ce, crow, ccost
+    return cs, ce, crow
 
 
 @njit(cache=True, nogil=True)
-def union(n, m, near_ab, near_ba, rs, re, idx, rows, cols, a, b):
+def union(n, m, near_ab, near_ba, rs, re, idx, rows, cols):
     """CSR (no duplicates; a row's arcs in the order: its nearest B points, the B points it
     is among the nearest of, its arcs in the graph (rs, re, idx), the extra arcs (rows,
-    cols)) of the union of those arc sets: (indptr, indices, cost).  ``near_ab`` (n, ka)
-    and ``near_ba`` (m, kb) may have no columns."""
+    cols)) of the union of those arc sets: (indptr, indices).  ``near_ab`` (n, ka) and
+    ``near_ba`` (m, kb) may have no columns."""
     ka, kb = near_ab.shape[1], near_ba.shape[1]
     cnt = np.zeros(n + 1, np.int64)
     for j in range(m):
@@ -217,7 +227,7 @@ def union(n, m, near_ab, near_ba, rs, re, idx, rows, cols, a, b):
     for i in range(n):
         cnt[i + 1] += cnt[i]
     fill = cnt[:n].copy()
-    tmp = np.empty(cnt[n], np.int64)
+    tmp = np.empty(cnt[n], np.int32)
     for i in range(n):
         for t in range(ka):
             tmp[fill[i]] = near_ab[i, t]
@@ -245,12 +255,4 @@ def union(n, m, near_ab, near_ba, rs, re, idx, rows, cols, a, b):
                 tmp[out] = j
                 out += 1
         indptr[i + 1] = out
-    indices = tmp[:out].copy()
-    cost = np.empty(out)
-    for i in range(n):
-        for e in range(indptr[i], indptr[i + 1]):
-            j = indices[e]
-            dx = a[i, 0] - b[j, 0]
-            dy = a[i, 1] - b[j, 1]
-            cost[e] = dx * dx + dy * dy
-    return indptr, indices, cost
+    return indptr, tmp[:out]

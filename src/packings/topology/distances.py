@@ -259,15 +259,16 @@ def _csr_add(indptr, indices, cost, rows, cols, a, b):
 class _AuctionGraph:
     """Candidate graph of the auction, padded (``_graph.py``): ``GRAPH_PAD`` free slots per
     row and column take the arcs of column generation in place; ``arrays`` is what the
-    auction kernel takes, (rs, re, indices, cost, cs, ce, crow, ccost)."""
+    auction kernel takes with the points, (rs, re, indices, cs, ce, crow): no costs, the
+    kernels compute them."""
 
     def __init__(self, a, b, rows, cols):
         from ._graph import padded
 
         self.a, self.b = a, b
         self.pad = GRAPH_PAD
-        indptr, indices, cost, _ = _csr(a.shape[0], b.shape[0], rows, cols, a, b)
-        self.arrays = padded(b.shape[0], indptr, indices, cost, self.pad)
+        indptr, indices, _, _ = _csr(a.shape[0], b.shape[0], rows, cols, a, b)
+        self.arrays = padded(b.shape[0], indptr, indices, self.pad)
 
     @property
     def n_arcs(self) -> int:
@@ -275,8 +276,9 @@ class _AuctionGraph:
         return int(np.sum(re - rs[:-1]))
 
     def max_cost(self) -> float:
-        cost = self.arrays[3]
-        return float(cost[np.isfinite(cost)].max(initial=0.0))  # free slots hold inf
+        from ._graph import max_arc_cost
+
+        return float(max_arc_cost(*self.arrays[:3], self.a, self.b))
 
     def add(self, bi, bj, near=None):
         """Add the arcs (bi, bj), and with ``near`` = (ib, ia) the nearest-neighbour arcs of
@@ -286,24 +288,24 @@ class _AuctionGraph:
         from ._graph import add_in_place, column_view, padded, union
 
         if near is None:
-            done = add_in_place(*self.arrays, bi, bj, self.a, self.b)
+            done = add_in_place(*self.arrays, bi, bj)
             if done >= 0:
                 return
             self.pad = min(2 * self.pad, 4 * GRAPH_PAD)
             if done == -2:  # the rows have room: only the column view is rebuilt
-                add_in_place(*self.arrays, bi, bj, self.a, self.b, False)
-                rs, re, idx, cost = self.arrays[:4]
-                self.arrays = self.arrays[:4] + column_view(self.b.shape[0], rs, re, idx,
-                                                            cost, self.pad)
+                add_in_place(*self.arrays, bi, bj, False)
+                rs, re, idx = self.arrays[:3]
+                self.arrays = self.arrays[:3] + column_view(self.b.shape[0], rs, re, idx,
+                                                            self.pad)
                 return
         n, m = self.a.shape[0], self.b.shape[0]
         none = np.zeros((n, 0), np.int64), np.zeros((m, 0), np.int64)
         ib, ia = none if near is None else near
         rs, re, idx = self.arrays[:3]
-        indptr, indices, cost = union(n, m, np.ascontiguousarray(ib), np.ascontiguousarray(ia),
-                                      rs, re, idx, np.ascontiguousarray(bi, dtype=np.int64),
-                                      np.ascontiguousarray(bj, dtype=np.int64), self.a, self.b)
-        self.arrays = padded(m, indptr, indices, cost, self.pad)
+        indptr, indices = union(n, m, np.ascontiguousarray(ib), np.ascontiguousarray(ia),
+                                rs, re, idx, np.ascontiguousarray(bi, dtype=np.int64),
+                                np.ascontiguousarray(bj, dtype=np.int64))
+        self.arrays = padded(m, indptr, indices, self.pad)
 
 
 def _auction_bound(a, b, dA, dB, state, graph, per_row, tree):
@@ -316,7 +318,7 @@ def _auction_bound(a, b, dA, dB, state, graph, per_row, tree):
 
     q, asg, own, pay = state
     n, m = a.shape[0], b.shape[0]
-    u = cheapest(n, *graph.arrays[:4], q, dA)
+    u = cheapest(n, *graph.arrays[:3], a, b, q, dA)
     row_viol, bi, bj = _certify(a, b, -u, q, tree, per_row=per_row)
     lower = math.fsum((u - row_viol).tolist()) + math.fsum(q.tolist())
     ia = np.flatnonzero(asg < m)
@@ -345,15 +347,15 @@ def _warm_solve(a, b, dA, dB, state, graph, eps, redo, rtol, budget, stop, tree,
     none = np.zeros(0, np.int64)
     bids, checks = 0, 0
     while True:
-        more, eps, _, paused = auction(n, m, *graph.arrays, dA, dB, state, eps, AUCTION_THETA,
-                                       0.25 * rtol, True, redo, budget - bids, stop,
-                                       min(eps / CG_EVERY, CG_FROM * top), True)
+        more, eps, _, paused = auction(n, m, *graph.arrays, a, b, dA, dB, state, eps,
+                                       AUCTION_THETA, 0.25 * rtol, True, redo, budget - bids,
+                                       stop, min(eps / CG_EVERY, CG_FROM * top), True)
         if more < 0:
             return more, eps, checks
         bids += more
         if not paused:
             return bids, eps, checks
-        u = cheapest(n, *graph.arrays[:4], state[0], dA)
+        u = cheapest(n, *graph.arrays[:3], a, b, state[0], dA)
         row_viol, bi, bj = _certify(a, b, -u, state[0], tree, per_row=per_row)
         checks += 1
         redo = none
@@ -386,9 +388,9 @@ def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, non
     none = rows[:0]
     c_top = max(graph.max_cost(), float(dA.max()), float(dB.max()))
     can_widen = widen > 1 and k < max(n, m)
-    bids, eps, _, paused = auction(n, m, *graph.arrays, dA, dB, state, AUCTION_EPS0 * c_top,
-                                   AUCTION_THETA, 0.25 * rtol, False, none, budget, stop,
-                                   DECIDE * c_top if can_widen else 0.0)
+    bids, eps, _, paused = auction(n, m, *graph.arrays, a, b, dA, dB, state,
+                                   AUCTION_EPS0 * c_top, AUCTION_THETA, 0.25 * rtol, False,
+                                   none, budget, stop, DECIDE * c_top if can_widen else 0.0)
     redo = None  # None: round 1 is the cold solve (not widened)
     if paused:
         wide = _early_widening(a, b, dA, state, graph, eps, k, widen, nonlocal_share, trees)
@@ -400,8 +402,9 @@ def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, non
             info.notes.append(f"auction round 1: {note}")
             redo, eps = np.arange(n), max(eps, viol / AUCTION_THETA)
         else:
-            more, eps, _, _ = auction(n, m, *graph.arrays, dA, dB, state, eps, AUCTION_THETA,
-                                      0.25 * rtol, False, none, budget - bids, stop, 0.0, True)
+            more, eps, _, _ = auction(n, m, *graph.arrays, a, b, dA, dB, state, eps,
+                                      AUCTION_THETA, 0.25 * rtol, False, none, budget - bids,
+                                      stop, 0.0, True)
             bids = more if more < 0 else bids + more
     for rnd in range(1, max_rounds + 1):
         if redo is not None:
@@ -464,7 +467,7 @@ def _early_widening(a, b, dA, state, graph, eps, k, widen, nonlocal_share, trees
 
     n, m = a.shape[0], b.shape[0]
     q = state[0]
-    u = cheapest(n, *graph.arrays[:4], q, dA)
+    u = cheapest(n, *graph.arrays[:3], a, b, q, dA)
     row_viol, bi, bj = _certify(a, b, -u, q, trees[1], per_row=16)
     far = int(np.count_nonzero(row_viol > eps))
     if far <= nonlocal_share * n:
