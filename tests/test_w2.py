@@ -289,7 +289,6 @@ def test_solver_race_gives_the_sequential_result(monkeypatch, restore_threads):
     from packings.topology.synthetic import perturb_network
 
     monkeypatch.setattr(D, "RACE_NODES", 0)
-    monkeypatch.setattr(D, "AHEAD_NODES", 0)  # two threads: widened neighbours ahead
     i, j, fn, _ = _net(4000, 21)
     base = T.diagrams(i, j, fn)[1]
     near = T.diagrams(*perturb_network(i, j, fn, rel=0.001, n_change=2, seed=22)[:3])[1]

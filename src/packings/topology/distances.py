@@ -34,7 +34,6 @@ LINE_RANKS = 4  # never-dying points joined to those within 4 ranks of their qua
 AUCTION_BIDS = 400  # bid budget of one auction call, per node
 DECIDE = 1e-6  # eps (x the largest cost) at which the first auction checks its locality
 RACE_NODES = 4000  # from this many points on, the auction starts beside SSP (2+ threads)
-AHEAD_NODES = 10_000  # ... and from this many the widened neighbours are found ahead
 CG_EVERY = 64.0  # a warm auction certifies (column generation) each time eps falls by this
 CG_FROM = 1e-4  # ... once eps is below this x the largest cost
 GRAPH_PAD = 16  # free slots per row and column of the auction's graph for new arcs
@@ -133,15 +132,10 @@ def _nearest(x, y, tree_y, k, order=None):
 
 def _near_lists(a, b, k, trees):
     """The k nearest B points of every A point and the k nearest A points of every B point,
-    nearest first (ties by index): (ib, ia).  ``trees``: the k-d trees of (a, b),
-    optionally with a third entry, such lists computed ahead for a larger k (their first k
-    columns are the k nearest: the same order, ties by index)."""
+    nearest first (ties by index): (ib, ia).  ``trees``: the k-d trees of (a, b)."""
     n, m = a.shape[0], b.shape[0]
     tree_a, tree_b = trees[:2]
-    near = trees[2] if len(trees) > 2 else None
     ka, kb = min(k, m), min(k, n)
-    if near is not None and near[0].shape[1] >= ka and near[1].shape[1] >= kb:
-        return near[0][:, :ka], near[1][:, :kb]
     # queries in the order of their own tree (perm): neighbouring queries visit the same
     # nodes, about 10 % faster
     return _nearest(a, b, tree_b, ka, tree_a[0]), _nearest(b, a, tree_a, kb, tree_b[0])
@@ -393,8 +387,9 @@ def _w2_auction(a, b, rows, cols, info, k, rtol, max_rounds, per_row, widen, non
                                    none, budget, stop, DECIDE * c_top if can_widen else 0.0)
     redo = None  # None: round 1 is the cold solve (not widened)
     if paused:
-        wide = _early_widening(a, b, dA, state, graph, eps, k, widen, nonlocal_share, trees)
-        if on_verdict is not None and not on_verdict(wide is not None):
+        wide = _early_widening(a, b, dA, state, graph, eps, k, widen, nonlocal_share, trees,
+                               on_verdict)
+        if wide is None and on_verdict is not None and not on_verdict(False):
             return None  # local: SSP settled it
         if wide is not None:
             k, viol, note = wide
@@ -456,13 +451,15 @@ def _widen(a, b, graph, bi, bj, k, trees):
         graph.add(bi, bj, near=_near_lists(a, b, k, trees))
 
 
-def _early_widening(a, b, dA, state, graph, eps, k, widen, nonlocal_share, trees):
+def _early_widening(a, b, dA, state, graph, eps, k, widen, nonlocal_share, trees,
+                    on_verdict=None):
     """Widening decided part-way through the first auction (at eps = ``DECIDE`` x the
     largest cost, where the share of rows far off has settled): if more than
     ``nonlocal_share`` of the rows can gain over eps from an arc outside the graph, the
     graph is widened (in place) to ``widen`` x k neighbours plus those arcs, and this
     returns (k, largest violation, note); else None (the auction goes on as if it had not
-    paused)."""
+    paused).  ``on_verdict(True)`` is called before the graph is widened: SSP, if it runs
+    beside, stops and leaves both cores to the nearest lists."""
     from ._auction import cheapest
 
     n, m = a.shape[0], b.shape[0]
@@ -472,6 +469,8 @@ def _early_widening(a, b, dA, state, graph, eps, k, widen, nonlocal_share, trees
     far = int(np.count_nonzero(row_viol > eps))
     if far <= nonlocal_share * n:
         return None
+    if on_verdict is not None:
+        on_verdict(True)
     k = _wider(k, widen, n, m)
     _widen(a, b, graph, bi, bj, k, trees)
     return k, float(row_viol.max()), f"not local at eps {eps:.3g} ({far} rows far off), k -> {k}"
@@ -688,15 +687,6 @@ def _w2_sparse(a, b, k=32, rtol=1e-11, max_rounds=60, per_row=16, init="auction"
     points).  ``init="column"``: exact SSP from column reduction only."""
     trees = (_btree(a), _btree(b))
     tree = trees[1]
-    n, m = a.shape[0], b.shape[0]
-    if (init == "auction" and n + m >= AHEAD_NODES and _racing(n + m)
-            and widen * k < max(n, m) // 2):
-        # two threads: the widened neighbours now, on both cores, rather than later on the
-        # auction's thread while SSP holds the other core
-        kw = widen * k
-        near = (_nearest(a, b, trees[1], min(kw, m), trees[0][0]),
-                _nearest(b, a, trees[0], min(kw, n), trees[1][0]))
-        trees = trees + (near,)
     rows, cols = _candidates(a, b, k, trees)
     r2, c2 = _line_arcs(a, b, LINE_RANKS)
     rows, cols = np.concatenate([rows, r2]), np.concatenate([cols, c2])
