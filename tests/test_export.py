@@ -2,13 +2,15 @@
 MDAnalysis) equal to `read_frame`; frame specs; one-line errors; small run files."""
 
 import os
+import re
+from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
 
 from packings.cli import main
-from packings.export import SPECIES, contacts_path, parse_frame_spec
+from packings.export import SPECIES, contacts_path, describe_frames, parse_frame_spec
 from packings.io import n_frames, read_frame, read_series, write_extxyz
 
 SCENE = """\
@@ -130,19 +132,27 @@ def test_extxyz_trajectory_read_by_ovito(run, tmp_path):
         assert [t.name for t in types.types] == [SPECIES]
 
 
-def test_lammps_dump_and_contacts_read_by_ovito(run, tmp_path):
-    ovito_io = pytest.importorskip("ovito.io", reason="pip install 'packings[viewers]'")
-    from ovito.modifiers import LoadTrajectoryModifier
+def _readme_python_block(containing: str) -> str:
+    """The README's ```python block that contains `containing`."""
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.DOTALL)
+    matching = [b for b in blocks if containing in b]
+    assert len(matching) == 1, f"README.md: {len(matching)} python blocks with {containing!r}"
+    return matching[0]
 
-    out = tmp_path / "run.dump"
-    assert main(["export", str(run), "-o", str(out), "--frames", "0:3"]) == 0
-    pipeline = ovito_io.import_file(str(out))
-    contacts = LoadTrajectoryModifier()
-    contacts.source.load(str(contacts_path(out)), columns=[
-        None, "Particle Identifiers.1", "Particle Identifiers.2", "fn", "ft", "sliding"])
-    pipeline.modifiers.append(contacts)
+
+def test_lammps_dump_and_contacts_read_by_ovito_with_the_readme_recipe(run, tmp_path, monkeypatch):
+    pytest.importorskip("ovito.io", reason="pip install 'packings[viewers]'")
+    monkeypatch.chdir(tmp_path)
+    assert main(["export", str(run), "-o", "run.dump", "--frames", "0:3"]) == 0
+    assert contacts_path("run.dump").exists()
+    recipe = {}
+    exec(_readme_python_block("LoadTrajectoryModifier"), recipe)  # the recipe, as README gives it
+    pipeline, frames = recipe["pipeline"], _frames(run)
+    # the recipe's own frame 0
+    assert recipe["data"].particles.bonds.count == len(frames[0]["contacts"])
     assert pipeline.source.num_frames == 3
-    for k, frame in enumerate(_frames(run)):
+    for k, frame in enumerate(frames):
         data = pipeline.compute(k)
         assert data.attributes["Timestep"] == frame["step"]
         _check_particles(data, frame)
@@ -157,26 +167,29 @@ def test_lammps_dump_and_contacts_read_by_ovito(run, tmp_path):
         np.testing.assert_array_equal(bonds["sliding"][...] != 0, con["sliding"])
 
 
-def test_h5md_read_by_mdanalysis(run, tmp_path):
-    pytest.importorskip("MDAnalysis", reason="pip install 'packings[viewers]'")
-    from MDAnalysis.coordinates.H5MD import H5MDReader
-
+# a topology built from the H5MD file alone has no names or types to guess masses from
+@pytest.mark.filterwarnings("ignore:there is no reference attributes:UserWarning")
+def test_h5md_opens_as_an_mdanalysis_universe_with_no_other_argument(run, tmp_path):
+    mda = pytest.importorskip("MDAnalysis", reason="pip install 'packings[viewers]'")
     out = tmp_path / "run.h5md"
     assert main(["export", str(run), "-o", str(out)]) == 0
     frames = _frames(run)
-    # the engine's units are dimensionless, which MDAnalysis has no name for
-    reader = H5MDReader(str(out), convert_units=False)
+    universe = mda.Universe(str(out))
     try:
-        assert reader.n_frames == len(frames) and reader.n_atoms == N
-        for ts, frame in zip(reader, frames, strict=True):
-            # MDAnalysis holds coordinates as float32
-            np.testing.assert_allclose(ts.positions, frame["x"], rtol=1e-6)
+        assert universe.atoms.n_atoms == N and universe.trajectory.n_frames == len(frames)
+        for ts, frame in zip(universe.trajectory, frames, strict=True):
+            # MDAnalysis holds coordinates as float32; the unit labels are its base units, so
+            # it converts nothing
+            np.testing.assert_allclose(universe.atoms.positions, frame["x"], rtol=1e-6)
             np.testing.assert_allclose(ts.velocities, frame["v"], rtol=1e-6)
             np.testing.assert_allclose(ts.forces, frame["force"], rtol=1e-5, atol=1e-9)
-            np.testing.assert_allclose(ts.dimensions, [frame["L"]] * 3 + [90] * 3, rtol=1e-6)
+            np.testing.assert_allclose(universe.dimensions, [frame["L"]] * 3 + [90] * 3,
+                                       rtol=1e-6)
             assert ts.time == pytest.approx(frame["t"]) and ts.data["step"] == frame["step"]
+            # /observables holds one row per frame: each frame gets its own phi and strain
+            assert ts.data["phi"] == frame["phi"] and ts.data["strain"] == frame["strain"]
     finally:
-        reader.close()
+        universe.trajectory.close()
     _check_h5md_layout(out, run, frames)
 
 
@@ -185,16 +198,28 @@ def _check_h5md_layout(out, run, frames):
         assert list(f["h5md"].attrs["version"]) == [1, 1]
         assert f["h5md/creator"].attrs["name"] == "packings" and "name" in f["h5md/author"].attrs
         assert "mean diameter" in f["h5md/modules/units"].attrs["system"]
-        box = f["particles/all/box"]
+        part = f["particles/trajectory"]
+        assert list(f["particles"]) == ["trajectory"]
+        box = part["box"]
         assert box.attrs["dimension"] == 3
         assert [b.decode() for b in box.attrs["boundary"]] == ["periodic"] * 3
         np.testing.assert_array_equal(box["edges/step"][()], [fr["step"] for fr in frames])
-        np.testing.assert_array_equal(f["particles/all/radius"][()], 0.5 * frames[0]["d"])
-        np.testing.assert_array_equal(f["particles/all/angular_velocity/value"][2],
-                                      frames[2]["omega"])
+        np.testing.assert_array_equal(part["radius"][()], 0.5 * frames[0]["d"])
+        np.testing.assert_array_equal(part["angular_velocity/value"][2], frames[2]["omega"])
+        units = {name: part[f"{name}/value"].attrs["unit"]
+                 for name in ("position", "velocity", "angular_velocity", "force", "torque")}
+        assert units == {"position": "Angstrom", "velocity": "Angstrom ps-1",
+                         "angular_velocity": "ps-1", "force": "kJ mol-1 Angstrom-1",
+                         "torque": "kJ mol-1"}
+        assert part["position/time"].attrs["unit"] == "ps"
+        assert "1 Angstrom = 1 mean diameter" in f["h5md/modules/units"].attrs["system"]
+        np.testing.assert_array_equal(f["observables/stage/value"][()],
+                                      [fr["stage"] for fr in frames])
+        np.testing.assert_array_equal(f["observables/phi/step"][()], [fr["step"] for fr in frames])
         series = read_series(run)
-        assert f["observables/phi/value"].shape == (len(series),)
-        np.testing.assert_array_equal(f["observables/p/time"][()], series["t"])
+        assert f["packings/series/phi/value"].shape == (len(series),)
+        np.testing.assert_array_equal(f["packings/series/p/time"][()], series["t"])
+        np.testing.assert_array_equal(f["packings/series/p/value"][()], series["p"])
         con = f["packings/contacts"]
         for k, frame in enumerate(frames):
             rows = slice(con["start"][k], con["start"][k] + con["count"][k])
@@ -216,14 +241,32 @@ def test_h5md_of_a_frame_selection(run, tmp_path):
     assert main(["export", str(run), "-o", str(out), "--frames=-1,0"]) == 0
     last, first = read_frame(run, -1), read_frame(run, 0)
     with h5py.File(out, "r") as f:
-        value = f["particles/all/position/value"]
+        value = f["particles/trajectory/position/value"]
         assert value.shape == (2, N, 3)
         np.testing.assert_array_equal(value[0], last["x"])
         np.testing.assert_array_equal(value[1], first["x"])
-        np.testing.assert_array_equal(f["particles/all/box/edges/value"][:, 0],
+        np.testing.assert_array_equal(f["particles/trajectory/box/edges/value"][:, 0],
                                       [last["L"], first["L"]])
         assert f["packings/contacts/count"][()].tolist() == [len(last["contacts"]),
                                                               len(first["contacts"])]
+
+
+@pytest.mark.parametrize("spec, listed", [
+    ("0,-1", "2 frames (0, 2)"), ("all", "3 frames (0..2)"), ("2,0:2", "3 frames (2, 0..1)"),
+    ("::-1", "3 frames (2, 1, 0)"), ("1", "frame 1"),
+])
+def test_export_summary_lists_the_frames_written(run, tmp_path, capsys, spec, listed):
+    out = tmp_path / "sel.xyz"
+    assert main(["export", str(run), "-o", str(out), f"--frames={spec}"]) == 0
+    assert capsys.readouterr().out == f"{out}: xyz, {listed}\n"
+
+
+@pytest.mark.parametrize("picks, listed", [
+    ([0, 8], "0, 8"), ([0, 1, 2, 5], "0..2, 5"), ([8, 5], "8, 5"), ([4], "4"),
+    (list(range(0, 30, 3)), "0, 3, 6, 9, ..., 21, 24, 27"),
+])
+def test_describe_frames(picks, listed):
+    assert describe_frames(picks) == listed
 
 
 def test_ci_has_the_viewers():

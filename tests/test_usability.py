@@ -2,6 +2,7 @@
 overwritten or left behind, error messages that say what to change."""
 
 import io
+import math
 import re
 import shutil
 import subprocess
@@ -105,6 +106,79 @@ def test_eta_follows_the_recent_rate(monkeypatch):
     assert "50 particle-steps/s" in last or "500 particle-steps/s" in last
 
 
+def _eta_seconds(line: str) -> float | None:
+    eta = re.search(r"ETA (?:(\d+):)?(\d+):(\d\d)", line)
+    if eta is None:
+        return None
+    return 3600 * int(eta.group(1) or 0) + 60 * int(eta.group(2)) + int(eta.group(3))
+
+
+def test_the_closing_line_times_the_whole_stage(monkeypatch):
+    """A stage that ran fast for 100 s and then slowly for 60 s: its closing line gives 2:40
+    and the stage's mean speed, not those of the last window."""
+    clock = [0.0]
+    monkeypatch.setattr(protocol_module.time, "perf_counter", lambda: clock[0])
+    state = SimpleNamespace(step=0, n=100, phi=lambda: 0.6, strain=0.0)
+    sim = SimpleNamespace(state=state, pressure=lambda: (0.0, 0.0))
+    out = io.StringIO()
+    prog = Progress(every_s=10.0, stream=out, bar=False, window_s=30.0)
+    prog.start_stage(sim, 0, 1, {"strain_rate": 0.0, "until": {"steps": 53000}}, 53000)
+    for seconds, steps in ((100, 500), (60, 50)):
+        for _ in range(seconds // 10):
+            clock[0] += 10.0
+            state.step += steps * 10
+            prog.update(sim, state.step)
+    assert state.step == 53000
+    prog.end_stage(sim, state.step)
+    last = out.getvalue().splitlines()[-1]
+    assert "done: 53000 steps in 2:40" in last
+    assert f"{53000 * 100 / 160:.3g} particle-steps/s" in last
+
+
+def test_the_eta_of_a_pressure_stop_follows_the_runs_own_p_of_phi(monkeypatch):
+    """A gas compressed to jamming and on to its target pressure, its steps 2.5 times dearer
+    once jammed: every ETA is within a factor 2.5 of the true rest (the stage lasts ~2.3 min),
+    and within 30 % once the window (30 s) has passed jamming."""
+    clock = [0.0]
+    monkeypatch.setattr(protocol_module.time, "perf_counter", lambda: clock[0])
+    phi0, phi_j, target = 0.5, 0.64, 0.022
+    per_step = 1e-6  # strain per step
+
+    def phi(strain):
+        return phi0 * math.exp(3.0 * strain)
+
+    def pressure(strain):
+        f = phi(strain)
+        return 1e-9 * math.exp(20 * (f - phi0)) + (0.5 * (f - phi_j) if f > phi_j else 0.0)
+
+    state = SimpleNamespace(step=0, n=1000, strain=0.0)
+    state.phi = lambda: phi(state.strain)
+    sim = SimpleNamespace(state=state, pressure=lambda: (pressure(state.strain), 0.0))
+    out = io.StringIO()
+    prog = Progress(every_s=1.0, stream=out, bar=False, window_s=30.0)
+    prog.start_stage(sim, 0, 1, {"strain_rate": 1e-5, "until": {"pressure": target}}, None)
+    trace, jammed_at = [], None
+    while pressure(state.strain) < target:
+        steps_per_s = 1000 if phi(state.strain) < phi_j else 400
+        clock[0] += 1.0
+        state.step += steps_per_s
+        state.strain += steps_per_s * per_step
+        prog.update(sim, state.step)
+        if jammed_at is None and phi(state.strain) > phi_j:
+            jammed_at = clock[0]
+        trace.append((clock[0], phi(state.strain)))
+    end = clock[0]
+    lines = [ln for ln in out.getvalue().splitlines() if "ETA" in ln]
+    assert len(lines) == len(trace) and end > 120
+    for line, (now, _) in zip(lines, trace, strict=True):
+        eta, rest = _eta_seconds(line), end - now
+        assert eta is not None, line
+        if rest > 5:
+            assert rest / 2.5 <= eta <= 2.5 * rest, (line, rest)
+        if now > jammed_at + 30.0 and rest > 5:  # the window holds jammed samples only
+            assert abs(eta - rest) <= 0.3 * rest, (line, rest)
+
+
 # ---- nothing silently overwritten, nothing left behind ---------------------------------------
 
 def test_a_finished_run_is_not_overwritten_without_force(pair):
@@ -182,7 +256,7 @@ def test_a_failed_run_leaves_no_partial_file(pair, monkeypatch):
     def fail_late(self, fr):
         calls.append(1)
         if len(calls) > 3:
-            raise OSError(28, "No space left on device")
+            raise ValueError("a bug in writing a frame")
         return original(self, fr)
 
     original = run_io.HDF5Sink.frame

@@ -47,7 +47,10 @@ def _inspect(args) -> int:
         for name, row in (("first", first), ("last", last)):
             print(f"{name:<14s}" + "".join(f"{row[c]:13.6g}" for c in cols))
     if "summary_wall_s" in meta:
-        print(f"wall time     {meta['summary_wall_s']:.1f} s, "
+        attempts = int(meta.get("summary_attempts", 1))
+        over = f" over {attempts} attempts (resumed from checkpoints)" if attempts > 1 else ""
+        print(f"steps         {meta.get('summary_steps', '?')}")
+        print(f"wall time     {meta['summary_wall_s']:.1f} s{over}, "
               f"{meta.get('summary_particle_steps_per_s', 0):.3g} particle-steps/s")
     else:
         print("status        incomplete (no summary: the run was interrupted or is running)")

@@ -1,7 +1,8 @@
 """Run files exported for viewers and other codes: extended XYZ, LAMMPS dump, H5MD.
 
 Every writer reads frames through `packings.io.iter_frames` and takes the frame indices
-from `parse_frame_spec`. Units are the engine's (dimensionless; see `UNIT_SYSTEM`).
+from `parse_frame_spec`. Units are the engine's (dimensionless; see `UNIT_SYSTEM`); H5MD
+labels them with MDAnalysis's base units (`H5MD_UNITS`), which it then reads unchanged.
 Text formats go to a path (written as PATH.part, renamed when complete) or to an open text
 stream such as stdout.
 """
@@ -160,7 +161,10 @@ def write_extxyz_trajectory(run: str | Path, output: str | Path | TextIO,
 # ---- LAMMPS dump ------------------------------------------------------------------------------
 _DUMP_ATOM_COLUMNS = ("id type x y z radius vx vy vz omegax omegay omegaz fx fy fz "
                       "tqx tqy tqz contacts")
-_DUMP_CONTACT_COLUMNS = "index id1 id2 fn ft sliding"
+# The two particle-id columns carry the names of OVITO's standard bond property "Particle
+# Identifiers" (components 1, 2) without the space: OVITO's desktop mapping dialog fills
+# them in by itself (its manual says so). Its Python `load` maps none: README.md gives `columns=`.
+_DUMP_CONTACT_COLUMNS = "index ParticleIdentifiers.1 ParticleIdentifiers.2 fn ft sliding"
 
 
 def contacts_path(output: str | Path) -> Path:
@@ -218,6 +222,25 @@ def write_lammps_dump(run: str | Path, output: str | Path | TextIO,
 
 
 # ---- H5MD -------------------------------------------------------------------------------------
+# The particle group's name: MDAnalysis builds a topology from an H5MD file alone only from
+# /particles/trajectory (the name its own writer uses), so `Universe("run.h5md")` needs it.
+H5MD_PARTICLES = "particles/trajectory"
+
+# H5MD `unit` labels of the particle data. MDAnalysis's reader, by default, converts to its base
+# units (Angstrom, ps) and refuses data without a label or with one outside its table; labelling
+# the engine's numbers with those base units makes it read them unchanged. They are labels, not
+# physics: 1 Angstrom = 1 mean diameter d, 1 ps = 1 engine time unit, 1 kJ mol-1 Angstrom-1 =
+# 1 engine force unit k_n d (see `UNIT_SYSTEM`).
+H5MD_UNITS = {"length": "Angstrom", "time": "ps", "velocity": "Angstrom ps-1",
+              "angular_velocity": "ps-1", "force": "kJ mol-1 Angstrom-1", "torque": "kJ mol-1"}
+H5MD_UNIT_LABELS = ("the unit attributes are MDAnalysis's base units used as labels, so that it "
+                    "reads the numbers unchanged: 1 Angstrom = 1 mean diameter d, 1 ps = 1 time "
+                    "unit, 1 kJ mol-1 Angstrom-1 = 1 force unit k_n d, 1 kJ mol-1 = k_n d^2")
+
+# the frame scalars written per frame under /observables (MDAnalysis puts them in `ts.data`)
+_FRAME_OBSERVABLES = {"phi": np.float64, "strain": np.float64, "stage": np.int64}
+
+
 def _h5md_header(f: h5py.File, meta: dict) -> None:
     h5md = f.create_group("h5md")
     h5md.attrs["version"] = np.array([1, 1], dtype=np.int32)
@@ -227,32 +250,37 @@ def _h5md_header(f: h5py.File, meta: dict) -> None:
     creator.attrs["version"] = str(meta.get("version", __version__))
     units = h5md.create_group("modules/units")
     units.attrs["version"] = np.array([1, 0], dtype=np.int32)
-    units.attrs["system"] = UNIT_SYSTEM
+    units.attrs["system"] = f"{UNIT_SYSTEM}; {H5MD_UNIT_LABELS}"
 
 
 def _time_dependent(group: h5py.Group, name: str, shape: tuple, dtype,
-                    step: h5py.Dataset | None, time: h5py.Dataset | None):
-    """An H5MD time-dependent element `name` with a `value` dataset of `shape`; its `step` and
-    `time` are hard links to the given datasets (one copy shared by all per-frame elements)."""
+                    step: h5py.Dataset, time: h5py.Dataset, unit: str | None = None):
+    """An H5MD time-dependent element `name` with a `value` dataset of `shape` (labelled `unit`);
+    its `step` and `time` are hard links to the given datasets (one copy shared by all
+    per-frame elements)."""
     element = group.create_group(name)
     value = element.create_dataset("value", shape=shape, dtype=dtype)
-    if step is not None:
-        element["step"] = step
-        element["time"] = time
+    if unit is not None:
+        value.attrs["unit"] = unit
+    element["step"] = step
+    element["time"] = time
     return value
 
 
 def write_h5md(run: str | Path, output: str | Path, frames: Sequence[int] | None = None) -> int:
-    """The frames of a run as an H5MD 1.1 file. Layout:
+    """The frames of a run as an H5MD 1.1 file, which `MDAnalysis.Universe(output)` opens with
+    no other argument. Layout:
       /h5md                       version [1, 1], author, creator, modules/units (the unit system,
-                                  stated once: `UNIT_SYSTEM`; no `unit` attribute on datasets,
-                                  since readers refuse unit strings not in their tables and a
-                                  dimensionless system has none)
-      /particles/all/box          dimension 3, boundary periodic x3, edges time-dependent (F, 3)
-      /particles/all/{position, velocity, angular_velocity, force, torque}   step, time,
-                                  value (F, N, 3)
-      /particles/all/{id, species, radius}   time-independent (N,)
-      /observables/<column>       the run's series, step, time, value (one row per output time)
+                                  stated once: `UNIT_SYSTEM`, and what the unit labels mean)
+      /particles/trajectory/box   dimension 3, boundary periodic x3, edges time-dependent (F, 3)
+      /particles/trajectory/{position, velocity, angular_velocity, force, torque}   step, time,
+                                  value (F, N, 3); `unit` labels on value and time: `H5MD_UNITS`
+      /particles/trajectory/{id, species, radius}   time-independent (N,)
+      /observables/{phi, strain, stage}   the exported frames' own values, step, time (F,):
+                                  one row per frame, as readers of /observables expect
+      /packings/series/<column>   the run's series, step, time, value (one row per output time,
+                                  not per frame: outside /observables, where MDAnalysis would
+                                  give each frame the row of its index)
       /packings/contacts          the contacts of the exported frames concatenated: i, j (from 0,
                                   as in the run file), fn, ft (M, 3), branch (M, 3), spring (M, 3)
                                   (the tangential spring), sliding; step, time, start, count (F,)
@@ -271,7 +299,7 @@ def write_h5md(run: str | Path, output: str | Path, frames: Sequence[int] | None
             _h5md_header(f, meta)
             _write_h5md_frames(f, run, int(meta["n_particles"]), picks, starts,
                                int(counts.sum()))
-            _write_h5md_observables(f, run)
+            _write_h5md_series(f, run)
         tmp.replace(path)
     finally:
         tmp.unlink(missing_ok=True)
@@ -281,19 +309,24 @@ def write_h5md(run: str | Path, output: str | Path, frames: Sequence[int] | None
 def _write_h5md_frames(f: h5py.File, run, n: int, picks: list[int], starts: np.ndarray,
                        total_contacts: int) -> None:
     n_out = len(picks)
-    part = f.create_group("particles/all")
+    part = f.create_group(H5MD_PARTICLES)
     box = part.create_group("box")
     box.attrs["dimension"] = np.int32(3)
     box.attrs["boundary"] = np.array([b"periodic"] * 3, dtype="S8")
     steps = part.create_dataset("position/step", shape=(n_out,), dtype=np.int64)
     times = part.create_dataset("position/time", shape=(n_out,), dtype=np.float64)
+    times.attrs["unit"] = H5MD_UNITS["time"]  # one dataset, hard-linked as every element's time
     position = part["position"].create_dataset("value", shape=(n_out, n, 3), dtype=np.float64)
-    edges = _time_dependent(box, "edges", (n_out, 3), np.float64, steps, times)
-    vectors = {"v": _time_dependent(part, "velocity", (n_out, n, 3), np.float64, steps, times),
-               "omega": _time_dependent(part, "angular_velocity", (n_out, n, 3), np.float64,
-                                        steps, times),
-               "force": _time_dependent(part, "force", (n_out, n, 3), np.float64, steps, times),
-               "torque": _time_dependent(part, "torque", (n_out, n, 3), np.float64, steps, times)}
+    position.attrs["unit"] = H5MD_UNITS["length"]
+    edges = _time_dependent(box, "edges", (n_out, 3), np.float64, steps, times,
+                            H5MD_UNITS["length"])
+    vectors = {key: _time_dependent(part, name, (n_out, n, 3), np.float64, steps, times,
+                                    H5MD_UNITS[name])
+               for key, name in (("v", "velocity"), ("omega", "angular_velocity"),
+                                 ("force", "force"), ("torque", "torque"))}
+    observables = {name: _time_dependent(f.require_group("observables"), name, (n_out,), dtype,
+                                         steps, times)
+                   for name, dtype in _FRAME_OBSERVABLES.items()}
     part.create_dataset("id", data=np.arange(n, dtype=np.int64))
     part.create_dataset("species", data=np.zeros(n, dtype=np.int32))
     con = f.create_group("packings/contacts")
@@ -307,12 +340,15 @@ def _write_h5md_frames(f: h5py.File, run, n: int, picks: list[int], starts: np.n
                for name, (tail, dtype) in shapes.items()}
     for k, frame in enumerate(iter_frames(run, picks)):
         if k == 0:
-            part.create_dataset("radius", data=0.5 * frame["d"])
+            radius = part.create_dataset("radius", data=0.5 * frame["d"])
+            radius.attrs["unit"] = H5MD_UNITS["length"]
         steps[k], times[k] = frame["step"], frame["t"]
         position[k] = frame["x"]
         edges[k] = np.full(3, float(frame["L"]))
         for key, value in vectors.items():
             value[k] = frame[key]
+        for name, value in observables.items():
+            value[k] = frame[name]
         c = frame["contacts"]
         m = len(c)
         con["count"][k] = m
@@ -327,12 +363,11 @@ def _write_h5md_frames(f: h5py.File, run, n: int, picks: list[int], starts: np.n
             columns[name][rows] = table.to_numpy()
 
 
-def _write_h5md_observables(f: h5py.File, run) -> None:
-    """The series as H5MD observables, one element per column; its step and time are stored
-    once (in the first element) and hard-linked into the others (readers such as MDAnalysis
-    take every member of /observables for an element, so no bare datasets there)."""
+def _write_h5md_series(f: h5py.File, run) -> None:
+    """The series as H5MD time-dependent elements under /packings/series, one per column; its
+    step and time are stored once (in the first element) and hard-linked into the others."""
     series = read_series(run)
-    obs = f.create_group("observables")
+    group = f.create_group("packings/series")
     rows = len(series)
     step = series["step"].to_numpy(np.int64) if "step" in series else np.arange(rows)
     time = series["t"].to_numpy(np.float64) if "t" in series else np.full(rows, np.nan)
@@ -340,16 +375,33 @@ def _write_h5md_observables(f: h5py.File, run) -> None:
     for name in series.columns:
         if name in ("step", "t"):
             continue
-        element = obs.create_group(name)
+        element = group.create_group(name)
         element.create_dataset("value", data=series[name].to_numpy())
         if shared is None:
             shared = (element.create_dataset("step", data=step),
                       element.create_dataset("time", data=time))
+            shared[1].attrs["unit"] = H5MD_UNITS["time"]
         else:
             element["step"], element["time"] = shared
 
 
 # ---- one entry point for the CLI --------------------------------------------------------------
+def describe_frames(picks: Sequence[int]) -> str:
+    """The frame indices as written, in order: runs of consecutive indices as A..B, the rest one
+    by one (`[0, 8]` -> "0, 8"; `[0, 1, 2, 5]` -> "0..2, 5"); a long list keeps its ends."""
+    parts: list[str] = []
+    run_start = 0
+    for k in range(1, len(picks) + 1):
+        if k < len(picks) and picks[k] == picks[k - 1] + 1:
+            continue
+        first, last = picks[run_start], picks[k - 1]
+        parts.append(str(first) if first == last else f"{first}..{last}")
+        run_start = k
+    if len(parts) > 8:
+        parts = [*parts[:4], "...", *parts[-3:]]
+    return ", ".join(parts)
+
+
 def export_run(run: str | Path, output: str, fmt: str, frames: Iterable[int]) -> str:
     """Write `frames` of `run` to `output` ("-": stdout) in `fmt`; returns a one-line summary of
     what was written (for stderr when the data went to stdout)."""
@@ -363,6 +415,6 @@ def export_run(run: str | Path, output: str, fmt: str, frames: Iterable[int]) ->
                  else f", contacts in {contacts_path(output)}")
     else:
         write_h5md(run, output, picks)
-    first, last = picks[0], picks[-1]
-    span = f"frame {first}" if len(picks) == 1 else f"{len(picks)} frames ({first}..{last})"
+    span = (f"frame {picks[0]}" if len(picks) == 1
+            else f"{len(picks)} frames ({describe_frames(picks)})")
     return f"{'stdout' if output == '-' else output}: {fmt}, {span}{extra}"

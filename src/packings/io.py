@@ -15,8 +15,11 @@ so a run killed at any point leaves a file readable up to its last flushed frame
 
 from __future__ import annotations
 
+import errno
 import json
 import os
+import re
+import sys
 import time
 from pathlib import Path
 
@@ -50,6 +53,51 @@ class RunFileError(OSError):
     """A run file that is missing, truncated or not a packings run."""
 
 
+class OutputWriteError(OSError):
+    """Writing a run's files failed (a full disk, a quota, an I/O error). The run stops there;
+    what it had written and checkpointed before is kept, and the same command continues from the
+    last checkpoint once the cause is gone."""
+
+    def __init__(self, path: str | Path, reason: str, code: int | None = None):
+        super().__init__(code, f"cannot write {path}: {reason}")
+        self.path, self.reason = Path(path), reason
+
+    def __str__(self) -> str:
+        return self.strerror
+
+
+# Free space kept beyond a write's own bytes: HDF5's metadata and a new chunk land in unknown
+# places, and a write that fails half-way inside HDF5 can leave the file unreadable, so writes
+# are refused while they would still fit rather than tried until the disk is full.
+SPACE_RESERVE_BYTES = 1 << 18
+
+
+def _reason(exc: BaseException) -> tuple[str, int | None]:
+    """The OS error behind an h5py exception (h5py puts errno in the text, not in .errno)."""
+    code = getattr(exc, "errno", None)
+    found = re.search(r"errno = (\d+)", str(exc))
+    if found:
+        code = int(found.group(1))
+    if code:
+        return os.strerror(code), code
+    return (str(exc).strip().splitlines() or [type(exc).__name__])[0], None
+
+
+def free_bytes(folder: str | Path) -> int:
+    st = os.statvfs(folder)
+    return st.f_bavail * st.f_frsize
+
+
+def ensure_space(path: str | Path, nbytes: int) -> None:
+    """Raise OutputWriteError (ENOSPC) unless `nbytes` plus the reserve fit beside `path`."""
+    path = Path(path)
+    free = free_bytes(path.parent)
+    need = int(nbytes) + SPACE_RESERVE_BYTES
+    if free < need:
+        raise OutputWriteError(path, f"no space left on device ({free / 1e6:.2f} MB free, "
+                               f"{need / 1e6:.2f} MB needed)", errno.ENOSPC)
+
+
 class HDF5Sink:
     """Writes a run; series rows are buffered and flushed with every frame (and every 30 s)."""
 
@@ -66,10 +114,83 @@ class HDF5Sink:
         self.n_contacts = 0
         self.n_rows = 0
         self.last_flush = time.monotonic()
+        self.broken = False  # a write failed: the open file is only closed, never written again
+        self.deferred: str | None = None  # a failure HDF5 reported only while freeing a buffer
+
+    def _watch_deferred_failures(self) -> None:
+        """HDF5 writes cached chunks when it evicts them, and h5py reports a failure there
+        only as an 'exception ignored' while freeing an object (one per chunk, hundreds on a full
+        disk). Such reports about this file mark the sink broken (the next write raises
+        OutputWriteError) instead of being printed."""
+        previous, previous_except = sys.unraisablehook, sys.excepthook
+        name = self.path.name
+
+        def ours(exc) -> bool:
+            text = str(exc)
+            if "file write failed" in text and name in text:
+                if self.deferred is None:
+                    self.deferred = _reason(exc)[0]
+                return True
+            return False
+
+        def hook(info):
+            if not ours(info.exc_value):
+                previous(info)
+
+        def except_hook(kind, value, tb):  # Cython prints the traceback through it first
+            if not ours(value):
+                previous_except(kind, value, tb)
+
+        self._previous_hook = (previous, previous_except)
+        sys.unraisablehook, sys.excepthook = hook, except_hook
+
+    def _check_deferred(self) -> None:
+        if self.deferred is not None:
+            self.broken = True
+            raise OutputWriteError(self.path, self.deferred, errno.ENOSPC
+                                   if "space" in self.deferred else None)
+
+    def _failed(self, exc: BaseException) -> OutputWriteError:
+        self.broken = True
+        if isinstance(exc, OutputWriteError):
+            return exc
+        reason, code = _reason(exc)
+        return OutputWriteError(self.path, reason, code)
+
+    def _frame_bytes(self, n_contacts: int) -> int:
+        """An upper bound of what one frame adds to the file (with a new chunk of every
+        contact dataset)."""
+        n = self.n_particles
+        per_contact = sum(np.dtype(t).itemsize * int(np.prod(tail))
+                          for t, tail in _CONTACT_ARRAYS.values())
+        chunk = _contact_chunk_rows(n) * per_contact
+        return 6 * 3 * 8 * n + n_contacts * per_contact + 2 * chunk + 4096
+
+    def _series_bytes(self) -> int:
+        """An upper bound of what flushing the buffered series rows adds (new chunks too)."""
+        return 8 * len(self.columns) * (len(self.buffer) + 2 * _SERIES_CHUNK_ROWS)
 
     def start(self, meta: dict, d: np.ndarray) -> None:
+        try:
+            self._start(meta, d)
+        except (OSError, RuntimeError) as exc:
+            # a file created (or emptied) here holds nothing yet; one the space check refused
+            # to replace is left as it was
+            if self.file is not None:
+                self._close_quietly()
+                self.path.unlink(missing_ok=True)
+            elif self.path.exists() and self.path.stat().st_size == 0:
+                self.path.unlink()
+            raise self._failed(exc) from None
+
+    def _start(self, meta: dict, d: np.ndarray) -> None:
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.n_particles = int(d.shape[0])
+        ensure_space(self.path, self._frame_bytes(0))
         f = h5py.File(self.path, "w", libver="latest")
+        self.file = f
+        if getattr(self, "_previous_hook", None) is None:
+            self._watch_deferred_failures()
         n = d.shape[0]
         for key, value in meta.items():
             f.attrs[key] = value if not isinstance(value, dict) else json.dumps(value)
@@ -99,7 +220,6 @@ class HDF5Sink:
             f.create_dataset(f"contacts/{name}", shape=(0, *tail), maxshape=(None, *tail),
                              dtype=dtype, chunks=(contact_rows, *tail))
         f.swmr_mode = True
-        self.file = f
 
     def resume(self, counters: dict) -> None:
         """Continue the partial file of an interrupted run from a checkpoint's counters (rows,
@@ -109,12 +229,20 @@ class HDF5Sink:
             raise RunFileError(f"{self.path}: partial run file to resume from is missing")
         rows, frames = int(counters["rows"]), int(counters["frames"])
         contacts = int(counters["contacts"])
-        old = h5py.File(self.path, "r", libver="latest", swmr=True)
+        final, partial = self.final_path, self.path
+        copy = partial.with_name(partial.name + ".resume")
+        # the copy replaces the partial file only once it is complete: a failure here (a disk
+        # still full) removes the unfinished copy and leaves the partial file as it was
+        try:
+            ensure_space(copy, partial.stat().st_size)
+        except OutputWriteError as exc:
+            raise OutputWriteError(copy, f"{exc.reason} to copy {partial.name} for the resume",
+                                   exc.errno) from None
+        old = h5py.File(partial, "r", libver="latest", swmr=True)
         try:
             meta = {k: v for k, v in old.attrs.items()
                     if k not in ("version", "units", "n_particles")}
-            final, partial = self.final_path, self.path
-            self.path = partial.with_name(partial.name + ".resume")
+            self.path = copy
             self.start(meta, old["particles/d"][()])
             f = self.file
             for group, count in (("series", rows), ("frames", frames), ("contacts", contacts)):
@@ -123,12 +251,18 @@ class HDF5Sink:
                     new.resize((count, *new.shape[1:]))
                     if count:
                         new[:count] = ds[:count]
+            self.file.flush()
+        except (OSError, RuntimeError) as exc:
+            self._close_quietly()
+            copy.unlink(missing_ok=True)
+            self.path = partial
+            raise self._failed(exc) from None
         finally:
             old.close()
         self.n_rows, self.n_frames, self.n_contacts = rows, frames, contacts
-        self.file.flush()
-        os.replace(self.path, partial)
+        os.replace(copy, partial)
         self.path, self.final_path = partial, final
+        self.broken = False
 
     def counters(self) -> dict:
         return {"rows": self.n_rows + len(self.buffer), "frames": self.n_frames,
@@ -138,6 +272,20 @@ class HDF5Sink:
         self.buffer.append(row)
         if time.monotonic() - self.last_flush > self.flush_every_s:
             self.flush()
+
+    def frame(self, fr: dict) -> None:
+        """Append a frame and flush (series rows included); a write error raises
+        OutputWriteError with the file as it was after the previous flush."""
+        if self.broken:
+            raise OutputWriteError(self.path, "an earlier write failed")
+        try:
+            self._check_deferred()
+            ensure_space(self.path, self._frame_bytes(fr["pairs"].shape[0]) + self._series_bytes())
+            self._frame(fr)
+            self._flush()
+            self._check_deferred()
+        except (OSError, RuntimeError) as exc:
+            raise self._failed(exc) from None
 
     def _write_series(self) -> None:
         if not self.buffer:
@@ -151,7 +299,7 @@ class HDF5Sink:
         self.n_rows += k
         self.buffer.clear()
 
-    def frame(self, fr: dict) -> None:
+    def _frame(self, fr: dict) -> None:
         f = self.file
         idx = self.n_frames
         for name in _FRAME_SCALARS:
@@ -180,28 +328,78 @@ class HDF5Sink:
             ds[idx] = value
         self.n_contacts += m
         self.n_frames += 1
-        self.flush()
 
     def flush(self) -> None:
-        if self.file is None:
+        if self.file is None or self.broken:
             return
+        try:
+            self._check_deferred()
+            ensure_space(self.path, self._series_bytes())
+            self._flush()
+            self._check_deferred()
+        except (OSError, RuntimeError) as exc:
+            raise self._failed(exc) from None
+
+    def _flush(self) -> None:
         self._write_series()
         self.file.flush()
         self.last_flush = time.monotonic()
 
+    def _close_quietly(self) -> None:
+        """Close a file whose last write failed: HDF5 tries to write its caches once more and
+        reports that failure as well, which says nothing new."""
+        f, self.file = self.file, None
+        if f is None:
+            return
+        try:
+            f.close()
+        except (OSError, RuntimeError):
+            pass
+
     def close(self, summary: dict | None = None, complete: bool = True) -> None:
-        """Flush and close; when `complete`, add the summary and move the file to its name."""
+        """Flush and close; when `complete`, add the summary and move the file to its name.
+        After a failed write the file is closed without writing (it keeps what the last good
+        flush wrote)."""
+        try:
+            self._close(summary, complete)
+        finally:
+            if getattr(self, "_previous_hook", None) is not None and self.file is None:
+                import gc
+
+                gc.collect()  # frees h5py's objects of the file while the hook still listens
+                (sys.unraisablehook, sys.excepthook), self._previous_hook = self._previous_hook, None
+
+    def _close(self, summary: dict | None, complete: bool) -> None:
         if self.file is None:
             return
-        self.flush()
-        self.file.close()
-        self.file = None
-        if not complete:
+        if self.broken:
+            self._close_quietly()
+            if complete:
+                raise OutputWriteError(self.path, "an earlier write failed")
             return
-        if summary:
-            with h5py.File(self.path, "r+") as f:
-                for key, value in summary.items():
-                    f.attrs[f"summary_{key}"] = value
+        try:
+            self.flush()
+        finally:
+            if self.broken:
+                self._close_quietly()
+        if self.file is None:
+            return
+        try:
+            self.file.close()
+            self.file = None
+            if not complete:
+                return
+            if summary:
+                with h5py.File(self.path, "r+") as f:
+                    for key, value in summary.items():
+                        f.attrs[f"summary_{key}"] = value
+            import gc
+
+            gc.collect()  # a write HDF5 defers to the freeing of its buffers fails here
+            self._check_deferred()
+        except (OSError, RuntimeError) as exc:
+            self._close_quietly()
+            raise self._failed(exc) from None
         os.replace(self.path, self.final_path)
 
 
@@ -209,6 +407,8 @@ def _open(path: str | Path) -> h5py.File:
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"run file not found: {path}")
+    if not os.access(path, os.R_OK):
+        raise RunFileError(f"{path}: permission denied (the file is not readable by this user)")
     try:
         # a plain open first: it fails fast on a truncated or corrupt file (an SWMR open
         # retries for a long time there)
@@ -357,17 +557,26 @@ def write_checkpoint(path: str | Path, frame: dict, d: np.ndarray, position: dic
     previous checkpoint is kept as <path>.prev (never more than two on disk)."""
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
-    with h5py.File(tmp, "w") as f:
-        for name in _STATE_ARRAYS:
-            f.create_dataset(name, data=frame[name])
-        f.create_dataset("d", data=d)
-        for name in _STATE_SCALARS:
-            f.attrs[name] = frame[name]
-        for key, value in position.items():
-            f.attrs[f"position_{key}"] = value
-        for key, value in counters.items():
-            f.attrs[f"counter_{key}"] = value
-        f.attrs["digest"] = digest
+    try:
+        ensure_space(tmp, sum(np.asarray(frame[name]).nbytes for name in _STATE_ARRAYS)
+                     + d.nbytes + 16384)
+        with h5py.File(tmp, "w") as f:
+            for name in _STATE_ARRAYS:
+                f.create_dataset(name, data=frame[name])
+            f.create_dataset("d", data=d)
+            for name in _STATE_SCALARS:
+                f.attrs[name] = frame[name]
+            for key, value in position.items():
+                f.attrs[f"position_{key}"] = value
+            for key, value in counters.items():
+                f.attrs[f"counter_{key}"] = value
+            f.attrs["digest"] = digest
+    except (OSError, RuntimeError) as exc:
+        tmp.unlink(missing_ok=True)  # the previous checkpoint stays the valid one
+        if isinstance(exc, OutputWriteError):
+            raise
+        reason, code = _reason(exc)
+        raise OutputWriteError(tmp, reason, code) from None
     if path.exists():  # keep the previous one, and never leave a moment without a checkpoint
         prev = path.with_name(path.name + ".prev")
         prev.unlink(missing_ok=True)

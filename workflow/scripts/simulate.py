@@ -7,6 +7,7 @@ from pathlib import Path
 import yaml
 
 import packings.workflow as wf
+from packings.cli import run_logged
 from packings.dem.run import simulate
 
 sm = snakemake  # noqa: F821
@@ -34,9 +35,14 @@ scene["threads"] = int(sm.threads)
 scene_path.parent.mkdir(parents=True, exist_ok=True)
 scene_path.write_text(yaml.safe_dump(scene, sort_keys=False))
 
-with open(sm.log[0], "w") as log:
-    sys.stderr = log
+
+def run(log):
     # Snakemake decides what is stale (it removed the output before this job): a checkpoint
     # of an earlier config's scene is discarded, one of this scene's is continued
     summary = simulate(scene_path, out, threads=int(sm.threads), log=log, force=True)
     print(f"summary: {summary}", file=log)
+
+
+# exit 75 after SIGTERM/SIGINT (rerun to continue), 74 after a failed write, 2 for a refusal;
+# the reason in the rule's log and on the job's stderr
+sys.exit(run_logged("simulate", sm.log[0], run))

@@ -426,6 +426,11 @@ def preparation_options(init: dict) -> dict:
         raise ConfigError(f"key 'initial.overlap_tolerance' = {init['overlap_tolerance']} "
                           f"applies to 'placement: random' only (placement is {placement!r}); "
                           "remove it or set placement: random")
+    if placement == "compress" and "phi_start" in init and float(init["phi"]) <= float(
+            init["phi_start"]):
+        raise ConfigError(f"key 'initial.phi' = {init['phi']} must be above initial.phi_start = "
+                          f"{init['phi_start']} (placement: compress compresses from phi_start to "
+                          "phi); raise phi, lower phi_start or set placement: random")
     tolerance = float(init.get("overlap_tolerance", DEFAULT_OVERLAP_TOLERANCE))
     if not 0.0 < tolerance <= 0.01:
         raise ConfigError(f"key 'initial.overlap_tolerance' has value {tolerance}; allowed: "
@@ -457,7 +462,14 @@ def preparation_options(init: dict) -> dict:
 
 def state_from_csv(path, box: float) -> State:
     """Particles from a CSV with header x,y,z,d[,vx,vy,vz,wx,wy,wz]."""
-    df = pd.read_csv(path)
+    try:
+        df = pd.read_csv(path)
+    except pd.errors.EmptyDataError:
+        raise ConfigError(f"{path}: the file is empty (expected a header "
+                          f"{','.join(CSV_COLUMNS)} and one row per particle)") from None
+    if df.empty:
+        raise ConfigError(f"{path}: no particles (a header and no rows; expected one row per "
+                          "particle)")
     missing = [c for c in ("x", "y", "z", "d") if c not in df.columns]
     if missing:
         raise ConfigError(f"{path}: missing column(s) {', '.join(missing)} "

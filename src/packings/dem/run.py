@@ -35,9 +35,11 @@ from packings.dem.prepare import (
     random_placement,
     state_from_csv,
 )
-from packings.dem.runtime import active_layer, check_threading_layer
+from packings.dem.protocol import UnreachableStop, check_stops
+from packings.dem.runtime import active_layer, check_memory, check_threading_layer
 from packings.dem.scene import Scene, load_scene
 from packings.dem.state import state_from_checkpoint, state_from_frame
+from packings.lock import OutputLock
 
 # steps between the checks of a relaxed start's stop (E_k/E_p, E_k per particle or its duration):
 # 0.4 of the shortest contact duration at the default time step
@@ -223,6 +225,7 @@ def initial_state(scene: Scene, threads: int | None = None, log=None, stop=None,
                               f"{scene.resolve_path(init[key])})")
     if "file" in init:
         state = state_from_csv(scene.resolve_path(init["file"]), float(scene.raw["box"]["length"]))
+        check_memory(state.n, f"initial.file {init['file']!r}")
         count = scene.raw.get("particles", {}).get("count")
         if count is not None and int(count) != state.n:
             raise ConfigError(f"key 'particles.count' = {count} but initial.file "
@@ -232,6 +235,11 @@ def initial_state(scene: Scene, threads: int | None = None, log=None, stop=None,
     if "restart" in init:
         state, stored_effects = restart_state(scene.resolve_path(init["restart"]),
                                               int(init.get("frame", -1)))
+        count = scene.raw.get("particles", {}).get("count")
+        if count is not None and int(count) != state.n:
+            raise ConfigError(f"key 'particles.count' = {count} but initial.restart "
+                              f"{init['restart']!r} has {state.n} particles; give the run's "
+                              "count or leave particles.count out")
         if dict(stored_effects) != dict(scene.effects):
             # forces were those of another model: let the new kernel recompute them
             state.force = None
@@ -330,10 +338,12 @@ class Checkpointer:
     sink it checkpoints the preparation (position marked `preparation`)."""
 
     def __init__(self, sim: Simulation | None, sink, path: Path, every_s: float, digest: str,
-                 stop: StopSignals, log=None):
+                 stop: StopSignals, log=None, totals: dict | None = None):
         self.sim, self.sink, self.path = sim, sink, path
         self.every_s, self.digest, self.log, self.stop = every_s, digest, log, stop
         self.last = time.monotonic()
+        # the run's totals over its attempts (see RunTotals), kept with every checkpoint
+        self.totals = totals
 
     def __call__(self, position: dict) -> bool:
         if self.stop.requested or time.monotonic() - self.last >= self.every_s:
@@ -349,12 +359,39 @@ class Checkpointer:
             counters = self.sink.counters()
         else:
             position = {**position, "preparation": 1}
+        if self.totals is not None:
+            position = {**position, **self.totals.position(self.sim.state.step)}
         write_checkpoint(self.path, self.sim.frame(-1, "checkpoint"), self.sim.state.d,
                          position, counters, self.digest)
         self.last = time.monotonic()
         if self.log is not None:
             print(f"checkpoint at step {self.sim.state.step} -> {self.path}", file=self.log,
                   flush=True)
+
+
+class RunTotals:
+    """Steps and wall time of a run over all its attempts (an interrupted run continues in a
+    later process): the earlier attempts' totals come from the checkpoint it resumes from."""
+
+    def __init__(self, first_step: int, position: dict | None = None):
+        position = position or {}
+        self.first_step = int(position.get("first_step", first_step))
+        self.wall_ms_before = int(position.get("wall_ms", 0))
+        self.attempts = int(position.get("attempts", 0)) + 1
+        self.t0 = time.perf_counter()
+
+    def wall_s(self) -> float:
+        return self.wall_ms_before / 1000.0 + time.perf_counter() - self.t0
+
+    def position(self, step: int) -> dict:
+        return {"first_step": self.first_step, "wall_ms": int(round(1000 * self.wall_s())),
+                "attempts": self.attempts}
+
+    def summary(self, summary: dict, step: int, n: int) -> dict:
+        """The run's summary over all attempts (`summary` is this attempt's)."""
+        steps, wall = step - self.first_step, self.wall_s()
+        return {**summary, "steps": steps, "wall_s": wall, "attempts": self.attempts,
+                "particle_steps_per_s": steps * n / max(wall, 1e-9)}
 
 
 def scene_digest(scene: Scene) -> str:
@@ -385,12 +422,34 @@ def simulate(scene: Scene | str | Path, output: str | Path | None = None,
     check_threading_layer()
     log = log if log is not None else (sys.stderr if progress else None)
     threads = threads or scene.raw.get("threads")
+    _check_start(scene)
     if output is None:
         return _simulate_in_memory(scene, threads, log)
     output = Path(output)
-    _check_output(output, scene, force)
-    with StopSignals(log=log) as stop:
-        return _simulate_to_file(scene, output, threads, log, stop, force)
+    _check_output_path(output)
+    with OutputLock(output):
+        _check_output(output, scene, force)
+        with StopSignals(log=log) as stop:
+            return _simulate_to_file(scene, output, threads, log, stop, force)
+
+
+def _check_start(scene: Scene) -> None:
+    """What can be checked of a random start before it is prepared: its memory, and the stops
+    of the protocol from its volume fraction (a file or restart start is checked once read)."""
+    init = scene.raw["initial"]
+    if "file" in init:
+        return
+    if "restart" in init:
+        from packings.io import read_meta
+
+        path = scene.resolve_path(init["restart"])
+        if path.is_file():
+            check_memory(int(read_meta(path).get("n_particles", 0)), f"initial.restart {path}")
+        return
+    part = scene.raw["particles"]
+    check_memory(int(part["count"]), "key 'particles.count'")
+    dt, _ = scene.time_step(float(part["diameter_min"]))
+    check_stops(scene.protocol, float(init["phi"]), dt)
 
 
 def _simulate_in_memory(scene: Scene, threads, log) -> MemorySink:
@@ -465,11 +524,9 @@ def _read_resume(ckpt: Path, part: Path, digest: str, log, force: bool = False):
     return state, position, counters
 
 
-def _check_output(output: Path, scene: Scene, force: bool) -> None:
-    """Refuse an output path that cannot be written, or that holds a finished run (unless
-    `force`), before anything is computed."""
-    from packings.io import RunFileError, read_meta
-
+def _check_output_path(output: Path) -> None:
+    """Refuse an output path that cannot be written; create its folder (as the rules' outputs
+    are) before anything is computed."""
     if output.is_dir():
         raise ConfigError(f"output {output} is a folder; name a run file, e.g. {output / 'run.h5'}")
     for parent in (output.parent, *output.parent.parents):
@@ -479,6 +536,14 @@ def _check_output(output: Path, scene: Scene, force: bool) -> None:
             if not os.access(parent, os.W_OK | os.X_OK):
                 raise ConfigError(f"output {output}: folder {parent} is not writable")
             break
+    output.parent.mkdir(parents=True, exist_ok=True)
+
+
+def _check_output(output: Path, scene: Scene, force: bool) -> None:
+    """Refuse an output that holds a finished run (unless `force`), before anything is
+    computed (under the output's lock: no other run is writing it)."""
+    from packings.io import RunFileError, read_meta
+
     if not output.exists() or force:
         return
     try:
@@ -496,7 +561,7 @@ def _check_output(output: Path, scene: Scene, force: bool) -> None:
 
 def _simulate_to_file(scene: Scene, output: Path, threads, log, stop: StopSignals,
                       force: bool = False) -> dict:
-    from packings.io import HDF5Sink
+    from packings.io import HDF5Sink, OutputWriteError
 
     digest = scene_digest(scene)
     ckpt = output.with_name(output.name + ".ckpt")
@@ -518,8 +583,14 @@ def _simulate_to_file(scene: Scene, output: Path, threads, log, stop: StopSignal
         stop.armed = False
     sim = Simulation(scene, state, threads=threads)
     if resume is None:  # checked before the output is opened (a resumed run passed them)
-        sim.check_initial_overlaps()
-        check_protocol(sim, scene.protocol)
+        try:
+            sim.check_initial_overlaps()
+            check_protocol(sim, scene.protocol)
+        except ConfigError:
+            if found is None:  # a refusal leaves nothing behind, the preparation's checkpoint too
+                _remove_checkpoints(ckpt)
+            raise
+    totals = RunTotals(sim.state.step, resume[0] if resume else None)
     _print_start(sim, log)
     sink = HDF5Sink(output, SERIES_COLUMNS)
     try:
@@ -527,29 +598,40 @@ def _simulate_to_file(scene: Scene, output: Path, threads, log, stop: StopSignal
             sink.resume(resume[1])
         else:
             sink.start(_meta(scene, sim, record), state.d)
-        saver = Checkpointer(sim, sink, ckpt, every, digest, stop, log)
+        saver = Checkpointer(sim, sink, ckpt, every, digest, stop, log, totals)
         stop.armed = True
         if stop.requested:  # asked while setting up: the checkpoint on disk still holds
             raise Interrupted(f"stopped at step {sim.state.step} before the run; rerun to "
                               "continue")
         summary = run_protocol(sim, scene.protocol, scene.output, sink, _progress(scene, log),
                                resume=resume[0] if resume else None, checkpoint=saver)
-    except (Interrupted, KeyboardInterrupt, SystemExit):
-        sink.close(complete=False)  # keeps RUN.h5.part, readable up to its last frame
+    except (Interrupted, KeyboardInterrupt, SystemExit, OutputWriteError):
+        # kept to continue from: the partial file (readable up to its last good flush) and
+        # the last good checkpoint; after a write error the same command continues once the
+        # cause (a full disk) is gone
+        sink.close(complete=False)
         raise
-    except NumericalError as exc:
-        # the frames up to a blow-up are its evidence: kept, but not as a .part, which a rerun
-        # would take for a run to continue
+    except (NumericalError, UnreachableStop) as exc:
+        # the frames up to a blow-up or an abandoned stop are its evidence: kept, but not as a
+        # .part, which a rerun would take for a run to continue
         sink.close(complete=False)
         failed = output.with_name(output.name + ".failed")
-        os.replace(part, failed)
-        raise NumericalError(f"{exc} (its frames up to the failure: {failed})") from None
+        if part.exists():
+            os.replace(part, failed)
+        _remove_checkpoints(ckpt)
+        raise type(exc)(f"{exc} (its frames up to the failure: {failed})") from None
     except BaseException:
         sink.close(complete=False)
-        part.unlink(missing_ok=True)  # a failed run is no result, partial or not
+        if resume is None:
+            part.unlink(missing_ok=True)  # a failed run is no result, partial or not
         raise
-    sink.close({k: v for k, v in summary.items() if k != "effects"})
+    sink.close(totals.summary({k: v for k, v in summary.items() if k != "effects"},
+                              sim.state.step, sim.state.n))
+    _remove_checkpoints(ckpt)
+    _print_done(totals.summary(summary, sim.state.step, sim.state.n), log)
+    return totals.summary(summary, sim.state.step, sim.state.n)
+
+
+def _remove_checkpoints(ckpt: Path) -> None:
     for leftover in (ckpt, ckpt.with_name(ckpt.name + ".prev")):
         leftover.unlink(missing_ok=True)
-    _print_done(summary, log)
-    return summary

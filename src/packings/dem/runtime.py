@@ -202,3 +202,64 @@ class ThreadGovernor:
             self.next_probe = self.clock() + self.interval
             self.probing = False
         self.cost[threads] = cost
+
+
+# ---- memory ---------------------------------------------------------------------------------
+# Resident memory of a run: the interpreter with Numba and the kernels, then per particle its
+# state, neighbour rows, pair arrays and one frame's buffers. Fitted above the maximum RSS
+# measured by `benchmarks/bench_dem.py --scaling` (478 MB at N = 262 144, 1120 MB at 884 736:
+# 1.03 kB per particle over ~210 MB), with a margin for the placement's work arrays.
+MEMORY_BASE_BYTES = 300e6
+MEMORY_PER_PARTICLE_BYTES = 1200.0
+
+
+def predicted_memory_bytes(n_particles: int) -> float:
+    return MEMORY_BASE_BYTES + MEMORY_PER_PARTICLE_BYTES * n_particles
+
+
+def _cgroup_room() -> float | None:
+    """Memory left under this process's cgroup (v2) limit, if it has one."""
+    try:
+        with open("/proc/self/cgroup") as fh:
+            rel = next((ln.split(":", 2)[2].strip() for ln in fh if ln.startswith("0::")), None)
+        if rel is None:
+            return None
+        base = os.path.join("/sys/fs/cgroup", rel.lstrip("/"))
+        with open(os.path.join(base, "memory.max")) as fh:
+            limit = fh.read().strip()
+        if limit == "max":
+            return None
+        with open(os.path.join(base, "memory.current")) as fh:
+            used = float(fh.read().strip())
+        return float(limit) - used
+    except (OSError, ValueError, StopIteration):
+        return None
+
+
+def available_memory_bytes() -> float | None:
+    """What this process may still allocate: MemAvailable, or less under a cgroup limit (a
+    SLURM job's --mem); None where neither can be read."""
+    room = []
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    room.append(float(line.split()[1]) * 1024.0)
+    except (OSError, ValueError):
+        pass
+    cgroup = _cgroup_room()
+    if cgroup is not None:
+        room.append(cgroup)
+    return min(room) if room else None
+
+
+def check_memory(n_particles: int, what: str = "the scene") -> None:
+    """Refuse, before anything is allocated, a run whose predicted memory exceeds what the
+    machine (or the job's cgroup) has free."""
+    need = predicted_memory_bytes(n_particles)
+    have = available_memory_bytes()
+    if have is not None and need > have:
+        raise ConfigError(
+            f"{what}: {n_particles} particles need about {need / 2**30:.1f} GiB of memory, "
+            f"but {have / 2**30:.1f} GiB is available here; use fewer particles or a machine "
+            "(or job request) with more memory")

@@ -143,6 +143,12 @@ def load_scene(source: str | Path | dict, base_dir: str | Path | None = None) ->
                 f"{where}: key 'protocol.{k}.strain_rate' = 0 cannot reach 'until: {key}'; "
                 "allowed: a non-zero rate (or stop by duration/steps)"
             )
+        if "pressure" in until and rate < 0.0:
+            raise ConfigError(
+                f"{where}: key 'protocol.{k}.strain_rate' = {rate} cannot reach 'until: "
+                f"pressure = {until['pressure']}': a pressure stop ends at the first step with "
+                "p >= its value, and only compression (strain_rate > 0) raises the pressure; "
+                "stop an expansion on phi, strain, steps or duration")
     try:
         chosen = fx.choose_effects(raw["contact"], raw["background"], raw.get("effects"))
         fx.resolve(chosen)
