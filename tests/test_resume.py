@@ -80,9 +80,8 @@ def test_interrupted_run_resumes_bit_for_bit(tmp_path, reference, how):
     _compare(reference, out)
 
 
-@pytest.mark.skipif(__import__("shutil").which("snakemake") is None, reason="snakemake not on PATH")
-def test_killed_snakemake_rule_resumes_bit_for_bit(tmp_path):
-    """kill -9 a Snakemake DEM rule mid-way, rerun Snakemake: same bits as an uninterrupted run."""
+def _workflow_copies(tmp_path, names):
+    """Copies of the repository's tracked files with a small one-rule preset, one per name."""
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[1]
@@ -93,30 +92,68 @@ def test_killed_snakemake_rule_resumes_bit_for_bit(tmp_path):
               "loading": {"strain_rate": 1e-4, "phi_max": 0.72,
                           "series_every_strain": 1e-4, "frames_every_strain": 5e-3}}
     copies = {}
-    for name in ("ref", "killed"):
+    for name in names:
         d = tmp_path / name
         for f in files:
-            (d / f).parent.mkdir(parents=True, exist_ok=True)
-            (d / f).write_bytes((root / f).read_bytes())
+            if (root / f).is_file():
+                (d / f).parent.mkdir(parents=True, exist_ok=True)
+                (d / f).write_bytes((root / f).read_bytes())
         (d / "resume.yaml").write_text(yaml.safe_dump(preset))
         copies[name] = d
-    target = "results/resume/sim/load_mu0.1.h5"
-    cmd = ["snakemake", "--cores", "1", target, "--configfile", "resume.yaml"]
-    subprocess.run(cmd, cwd=copies["ref"], check=True, capture_output=True)
-    d = copies["killed"]
-    proc = subprocess.Popen(cmd, cwd=d, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
-    ckpt = d / (target + ".ckpt")
+    return copies
+
+
+SNAKEMAKE_TARGET = "results/resume/sim/load_mu0.1.h5"
+SNAKEMAKE_CMD = ["snakemake", "--cores", "1", SNAKEMAKE_TARGET, "--configfile", "resume.yaml"]
+
+
+def _start_rule(d):
+    """Start Snakemake on the rule; returns the process once the rule has checkpointed."""
+    proc = subprocess.Popen(SNAKEMAKE_CMD, cwd=d, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    ckpt = d / (SNAKEMAKE_TARGET + ".ckpt")
     deadline = time.time() + 180
     while time.time() < deadline and not ckpt.exists() and proc.poll() is None:
         time.sleep(0.05)
     if proc.poll() is not None:
-        pytest.skip("the rule finished before it could be killed")
+        pytest.skip("the rule finished before it could be stopped")
     time.sleep(0.2)
+    return proc, ckpt
+
+
+@pytest.mark.skipif(__import__("shutil").which("snakemake") is None, reason="snakemake not on PATH")
+def test_killed_snakemake_rule_resumes_bit_for_bit(tmp_path):
+    """kill -9 a Snakemake DEM rule mid-way, rerun Snakemake: same bits as an uninterrupted run."""
+    copies = _workflow_copies(tmp_path, ("ref", "killed"))
+    subprocess.run(SNAKEMAKE_CMD, cwd=copies["ref"], check=True, capture_output=True)
+    d = copies["killed"]
+    proc, ckpt = _start_rule(d)
     os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait()
-    assert not (d / target).exists() and ckpt.exists()
+    proc.communicate()
+    assert not (d / SNAKEMAKE_TARGET).exists() and ckpt.exists()
     # a killed Snakemake leaves its lock behind: unlock, then the same command again
-    subprocess.run([*cmd, "--unlock"], cwd=d, check=True, capture_output=True)
-    subprocess.run(cmd, cwd=d, check=True, capture_output=True)
-    _compare(_datasets(copies["ref"] / target), d / target)
+    subprocess.run([*SNAKEMAKE_CMD, "--unlock"], cwd=d, check=True, capture_output=True)
+    subprocess.run(SNAKEMAKE_CMD, cwd=d, check=True, capture_output=True)
+    _compare(_datasets(copies["ref"] / SNAKEMAKE_TARGET), d / SNAKEMAKE_TARGET)
+
+
+@pytest.mark.skipif(__import__("shutil").which("snakemake") is None, reason="snakemake not on PATH")
+def test_a_terminated_snakemake_job_exits_75_with_its_reason_in_the_log(tmp_path):
+    """SIGTERM to a DEM job under Snakemake (as SLURM sends it): the job exits 75 and says why
+    in the rule's log; the same command then finishes the run."""
+    from pathlib import Path
+
+    from packings.lock import lock_path
+
+    d = _workflow_copies(tmp_path, ("terminated",))["terminated"]
+    proc, ckpt = _start_rule(d)
+    holder = lock_path(d / SNAKEMAKE_TARGET).read_text()  # "pid N on HOST, since ..."
+    os.kill(int(holder.split()[1]), signal.SIGTERM)
+    out, _ = proc.communicate(timeout=120)
+    assert proc.returncode != 0
+    assert "exit status 75" in out, out[-3000:]
+    log = Path(d / "results/resume/logs/load_mu0.1.log").read_text().strip().splitlines()
+    assert log[-1].startswith("packings simulate: interrupted: stopped at step"), log[-5:]
+    assert ckpt.exists() and (d / (SNAKEMAKE_TARGET + ".part")).exists()
+    subprocess.run(SNAKEMAKE_CMD, cwd=d, check=True, capture_output=True)
+    assert (d / SNAKEMAKE_TARGET).exists() and not ckpt.exists()
