@@ -55,3 +55,28 @@ def test_estimate_command(preset, capsys, monkeypatch):
     assert main(["estimate", "--configfile", f"workflow/presets/{preset}.yaml"]) == 0
     out = capsys.readouterr().out
     assert f"preset {preset}" in out and "sum over rules" in out and "zoom" in out
+
+
+def test_a_site_limit_caps_every_request_and_plans_jobs_in_turn():
+    paper = _preset("paper")
+    assert cost.job_stop_after_s(paper) is None and cost.job_retries(paper, "load") is None
+    wc = {"mu": "0.1", "rate": "1e-09"}
+    assert cost.job_minutes(paper, "zoom", wc) == cost.runtime_minutes(paper, "zoom", wc) > 1440
+    limited = {**paper, "max_job_minutes": 1440}  # a 24 h site
+    assert cost.job_minutes(limited, "zoom", wc) == 1440
+    assert cost.job_minutes(limited, "initial") == cost.runtime_minutes(paper, "initial")
+    assert cost.job_stop_after_s(limited) == 1440 * 60 - 300  # 5 min to save and exit
+    longest = max(c.seconds for c in cost.rule_costs(paper) if c.rule == "zoom")
+    retries = cost.job_retries(limited, "zoom")
+    assert retries * (cost.job_stop_after_s(limited) - cost.JOB_START_S) > 3 * longest
+    short = {**paper, "max_job_minutes": 1}
+    assert cost.job_stop_after_s(short) == 40.0 and cost.job_minutes(short, "load", wc) == 1
+    assert cost.job_stop_after_s({**paper, "max_job_minutes": 0.1}) == 3.0  # tests: half
+
+
+def test_max_job_minutes_is_validated():
+    from packings.config import ConfigError
+
+    with pytest.raises(ConfigError, match="max_job_minutes"):
+        validate({**_preset("smoke"), "max_job_minutes": 0},
+                 ROOT / "workflow/schemas/config.schema.yaml")

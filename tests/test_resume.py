@@ -80,7 +80,7 @@ def test_interrupted_run_resumes_bit_for_bit(tmp_path, reference, how):
     _compare(reference, out)
 
 
-def _workflow_copies(tmp_path, names):
+def _workflow_copies(tmp_path, names, **preset_changes):
     """Copies of the repository's tracked files with a small one-rule preset, one per name."""
     from pathlib import Path
 
@@ -91,6 +91,7 @@ def _workflow_copies(tmp_path, names):
               "checkpoint_every_s": 0.3, "preparation": {"strain_rate": 1e-2},
               "loading": {"strain_rate": 1e-4, "phi_max": 0.72,
                           "series_every_strain": 1e-4, "frames_every_strain": 5e-3}}
+    preset.update(preset_changes)
     copies = {}
     for name in names:
         d = tmp_path / name
@@ -157,3 +158,23 @@ def test_a_terminated_snakemake_job_exits_75_with_its_reason_in_the_log(tmp_path
     assert ckpt.exists() and (d / (SNAKEMAKE_TARGET + ".part")).exists()
     subprocess.run(SNAKEMAKE_CMD, cwd=d, check=True, capture_output=True)
     assert (d / SNAKEMAKE_TARGET).exists() and not ckpt.exists()
+
+
+@pytest.mark.skipif(__import__("shutil").which("snakemake") is None, reason="snakemake not on PATH")
+def test_a_rule_longer_than_the_job_limit_runs_as_jobs_in_turn(tmp_path):
+    """--config max_job_minutes=0.1 (6 s): the loading rule (~15 s of DEM) stops in time at each
+    job's budget (exit 75) and the rule's retries continue it from its checkpoints: the run file
+    is bit for bit that of one uninterrupted job."""
+    loading = {"strain_rate": 3e-5, "phi_max": 0.70, "series_every_strain": 5e-4,
+               "frames_every_strain": 2e-2}
+    copies = _workflow_copies(tmp_path, ("one", "limited"), particles={"count": 250},
+                              loading=loading, checkpoint_every_s=300)
+    subprocess.run(SNAKEMAKE_CMD, cwd=copies["one"], check=True, capture_output=True)
+    proc = subprocess.run([*SNAKEMAKE_CMD, "--config", "max_job_minutes=0.1"],
+                          cwd=copies["limited"], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert "exit status 75" in proc.stdout + proc.stderr
+    limited = copies["limited"] / SNAKEMAKE_TARGET
+    with h5py.File(limited, "r") as f:
+        assert int(f.attrs["summary_attempts"]) >= 3
+    _compare(_datasets(copies["one"] / SNAKEMAKE_TARGET), limited)

@@ -1,12 +1,24 @@
 #!/usr/bin/env bash
 # Bring a one-node SLURM cluster up or down on localhost, as root, without systemd or cgroups
 # (Debian's slurm-wlm and munge). Used by the SLURM test; not needed on a real cluster.
-#   profiles/slurm/local-cluster.sh up DIR     # writes DIR/slurm.conf, starts munged, slurmctld, slurmd
+#   profiles/slurm/local-cluster.sh up DIR [--max-time MINUTES]
+#       writes DIR/slurm.conf, starts munged, slurmctld, slurmd; --max-time sets the partition's
+#       MaxTime (a site's wall-time limit per job; default none)
 #   profiles/slurm/local-cluster.sh down DIR   # stops them
 # After `up`, export SLURM_CONF=DIR/slurm.conf for sbatch/squeue/snakemake.
 set -euo pipefail
 cmd=${1:?up|down}
 dir=$(realpath -m "${2:?state directory}")
+max_time=INFINITE
+if [ "${3:-}" = "--max-time" ]; then
+  max_time=${4:?--max-time needs a number of minutes}
+  case "$max_time" in
+    ''|*[!0-9]*) echo "local-cluster: --max-time '$max_time': a whole number of minutes" >&2; exit 2 ;;
+  esac
+elif [ -n "${3:-}" ]; then
+  echo "local-cluster: unknown option '$3' (allowed: --max-time MINUTES)" >&2
+  exit 2
+fi
 mkdir -p "$dir"
 
 down() {
@@ -66,7 +78,8 @@ MinJobAge=300
 ReturnToService=2
 MpiDefault=none
 NodeName=localhost NodeAddr=127.0.0.1 CPUs=$cpus RealMemory=$mem State=UNKNOWN
-PartitionName=local Nodes=localhost Default=YES MaxTime=INFINITE State=UP
+EnforcePartLimits=ALL
+PartitionName=local Nodes=localhost Default=YES MaxTime=$max_time State=UP
 CONF
 export SLURM_CONF="$dir/slurm.conf"
 # srun inside a job reads the default path: Snakemake's executor removes SLURM_* variables
@@ -80,7 +93,7 @@ slurmctld -f "$SLURM_CONF"
 slurmd -f "$SLURM_CONF" -N localhost
 for _ in $(seq 60); do
   if sinfo -h -o %T 2>/dev/null | grep -qE '^(idle|mixed|allocated)'; then
-    echo "local-cluster: up ($cpus CPUs, $mem MB); export SLURM_CONF=$SLURM_CONF"
+    echo "local-cluster: up ($cpus CPUs, $mem MB, MaxTime $max_time); export SLURM_CONF=$SLURM_CONF"
     exit 0
   fi
   sleep 1

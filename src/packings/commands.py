@@ -15,11 +15,21 @@ def _at_least_one(text: str) -> int:
     return value
 
 
+def _positive_seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"{value:g}: must be > 0")
+    return value
+
+
 def _simulate(args) -> int:
     from packings.dem.run import simulate
 
     summary = simulate(args.scene, args.output, threads=args.threads, progress=not args.quiet,
-                       force=args.force)
+                       force=args.force, stop_after_s=args.stop_after)
     if args.quiet:
         print(f"{args.output}: {summary['steps']} steps in {summary['wall_s']:.1f} s")
     return 0
@@ -90,6 +100,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--force", action="store_true",
                    help="replace a finished OUTPUT (only once the new run completes) and discard "
                    "a checkpoint of another scene")
+    p.add_argument("--stop-after", type=_positive_seconds, default=None, metavar="SECONDS",
+                   help="wall-time budget: checkpoint and exit 75 once it is spent (a job limit "
+                   "less the time to save); the same command continues the run")
     p.set_defaults(func=_simulate)
 
     p = sub.add_parser("inspect", help="print a summary of a run file")

@@ -13,7 +13,8 @@ rule initial:
     threads: THREADS
     resources:
         mem_mb=SIM_MEM_MB,
-        runtime=cost.runtime_minutes(config, "initial"),
+        runtime=cost.job_minutes(config, "initial"),
+    retries: cost.job_retries(config, "initial")
     params:
         kind="initial",
         config=wf.rule_config(config, "initial"),
@@ -36,7 +37,8 @@ rule load:
     threads: THREADS
     resources:
         mem_mb=SIM_MEM_MB,
-        runtime=lambda wc: cost.runtime_minutes(config, "load", wc),
+        runtime=lambda wc: cost.job_minutes(config, "load", wc),
+    retries: cost.job_retries(config, "load")
     params:
         kind="load",
         config=wf.rule_config(config, "load"),
@@ -58,7 +60,8 @@ rule zoom:
     threads: THREADS
     resources:
         mem_mb=SIM_MEM_MB,
-        runtime=lambda wc: cost.runtime_minutes(config, "zoom", wc),
+        runtime=lambda wc: cost.job_minutes(config, "zoom", wc),
+    retries: cost.job_retries(config, "zoom")
     params:
         kind="zoom",
         config=wf.rule_config(config, "zoom"),

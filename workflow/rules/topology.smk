@@ -16,7 +16,7 @@ rule topology_zoom:
     threads: 1
     resources:
         mem_mb=2000,
-        runtime=lambda wc: cost.runtime_minutes(config, "topology_zoom", wc),
+        runtime=lambda wc: cost.job_minutes(config, "topology_zoom", wc),
     params:
         kind="zoom",
         config=wf.rule_config(config, "topology"),
@@ -37,7 +37,7 @@ rule topology_load:
     threads: 1
     resources:
         mem_mb=2000,
-        runtime=lambda wc: cost.runtime_minutes(config, "topology_load", wc),
+        runtime=lambda wc: cost.job_minutes(config, "topology_load", wc),
     params:
         kind="load",
         config=wf.rule_config(config, "topology"),

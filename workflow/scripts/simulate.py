@@ -9,6 +9,7 @@ import yaml
 import packings.workflow as wf
 from packings.cli import run_logged
 from packings.dem.run import simulate
+from packings.workflow.cost import job_stop_after_s
 
 sm = snakemake  # noqa: F821
 out = Path(sm.output.run)
@@ -39,7 +40,10 @@ scene_path.write_text(yaml.safe_dump(scene, sort_keys=False))
 def run(log):
     # Snakemake decides what is stale (it removed the output before this job): a checkpoint
     # of an earlier config's scene is discarded, one of this scene's is continued
-    summary = simulate(scene_path, out, threads=int(sm.threads), log=log, force=True)
+    # under a site's job limit the run stops (exit 75) in time to save, and the rule's retries
+    # continue it (read from the config, not params: a new limit reruns nothing)
+    summary = simulate(scene_path, out, threads=int(sm.threads), log=log, force=True,
+                       stop_after_s=job_stop_after_s(sm.config))
     print(f"summary: {summary}", file=log)
 
 

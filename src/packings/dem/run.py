@@ -266,19 +266,35 @@ class StopSignals:
 
     SIGNALS = (signal.SIGTERM, signal.SIGINT)
 
-    def __init__(self, grace_s: float = STOP_GRACE_S, log=None):
+    def __init__(self, grace_s: float = STOP_GRACE_S, log=None, stop_after_s: float | None = None):
         self.grace_s, self.log = grace_s, log
         self.requested = False
+        self.signalled = False  # by a signal, not by the budget
         self.armed = False
         self.previous: dict = {}
         self._wakeup = None
         self._done = threading.Event()
+        # a wall-time budget (a job limit): when it is spent, the run stops as on SIGTERM
+        self.stop_after_s = stop_after_s
+
+    def _budget_spent(self) -> None:
+        if self._done.wait(self.stop_after_s):
+            return
+        stream = self.log or sys.stderr
+        print(f"packings: wall-time budget of {self.stop_after_s:.0f} s spent: checkpointing "
+              f"and stopping (exit {EXIT_INTERRUPTED}); rerun to continue", file=stream, flush=True)
+        self.requested = True
+        if self._done.wait(self.grace_s):
+            return
+        print(f"packings: still running {self.grace_s:.0f} s after the budget: exiting without "
+              "a new checkpoint (the last one is kept)", file=stream, flush=True)
+        os._exit(EXIT_INTERRUPTED)
 
     def __call__(self) -> bool:
         return self.requested
 
     def _handler(self, signum, frame):
-        self.requested = True
+        self.requested = self.signalled = True
         if not self.armed:
             raise Interrupted(f"{signal.Signals(signum).name} before there was a state to "
                               "save; rerun to start again")
@@ -307,6 +323,9 @@ class StopSignals:
                 os._exit(EXIT_INTERRUPTED)
 
     def __enter__(self):
+        if self.stop_after_s is not None:
+            threading.Thread(target=self._budget_spent, daemon=True,
+                             name="packings-wall-budget").start()
         if threading.current_thread() is not threading.main_thread():
             return self  # signals reach the main thread only
         for sig in self.SIGNALS:
@@ -402,7 +421,8 @@ def scene_digest(scene: Scene) -> str:
 
 
 def simulate(scene: Scene | str | Path, output: str | Path | None = None,
-             threads: int | None = None, progress: bool = True, log=None, force: bool = False):
+             threads: int | None = None, progress: bool = True, log=None, force: bool = False,
+             stop_after_s: float | None = None):
     """Run `scene`; write `output` (HDF5) or return a MemorySink when output is None.
 
     With an output file the run checkpoints itself (every output.checkpoint_every_s seconds of
@@ -416,7 +436,11 @@ def simulate(scene: Scene | str | Path, output: str | Path | None = None,
     (the output path, the initial state, the protocol's stop conditions) is checked before the
     output is opened, and a run that fails leaves no partial file (an interrupted one keeps its
     checkpoint and partial file to continue from; one that blows up keeps its frames as
-    OUTPUT.failed)."""
+    OUTPUT.failed).
+
+    `stop_after_s` (with an output file): a wall-time budget, e.g. a job's limit less the time to
+    save and exit; when it is spent the run checkpoints and stops with Interrupted, as on SIGTERM,
+    and the same call again continues it."""
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
     check_threading_layer()
@@ -429,7 +453,7 @@ def simulate(scene: Scene | str | Path, output: str | Path | None = None,
     _check_output_path(output)
     with OutputLock(output):
         _check_output(output, scene, force)
-        with StopSignals(log=log) as stop:
+        with StopSignals(log=log, stop_after_s=stop_after_s) as stop:
             return _simulate_to_file(scene, output, threads, log, stop, force)
 
 
@@ -600,7 +624,9 @@ def _simulate_to_file(scene: Scene, output: Path, threads, log, stop: StopSignal
             sink.start(_meta(scene, sim, record), state.d)
         saver = Checkpointer(sim, sink, ckpt, every, digest, stop, log, totals)
         stop.armed = True
-        if stop.requested:  # asked while setting up: the checkpoint on disk still holds
+        # a signal while setting up stops here (the checkpoint on disk still holds); a spent
+        # budget lets the run make one call and checkpoint it, so that every job progresses
+        if stop.signalled:
             raise Interrupted(f"stopped at step {sim.state.step} before the run; rerun to "
                               "continue")
         summary = run_protocol(sim, scene.protocol, scene.output, sink, _progress(scene, log),

@@ -26,6 +26,20 @@ properties:
     exclusiveMinimum: 0
     default: 300.0
     description: wall seconds between checkpoints of a DEM rule (also written on SIGTERM)
+  max_job_minutes:
+    type: [number, "null"]
+    exclusiveMinimum: 0
+    default: null
+    description: >-
+      the site's wall-time limit of one job (minutes); no rule asks for more, and a DEM rule
+      that needs longer runs as several jobs in turn, each continuing from the last checkpoint
+  max_job_minutes:
+    type: [number, "null"]
+    exclusiveMinimum: 0
+    default: null
+    description: >-
+      the site's wall-time limit of one job (minutes); no rule asks for more, and a DEM rule
+      that needs longer runs as several jobs in turn, each continuing from the last checkpoint
   particles:
     type: object
     additionalProperties: false

@@ -142,6 +142,51 @@ def runtime_minutes(config: dict, rule: str, wildcards=None) -> int:
     return int(math.ceil(1.5 * max(costs, default=0.0) + 5))
 
 
+# A job with a wall-time limit stops its DEM this long before the limit, to save a checkpoint
+# and exit (SLURM kills 30 s after its SIGTERM at the limit): 10 % of the limit, 20 s to 5 min,
+# at most half of it (very short limits are for tests).
+JOB_RESERVE_S = (0.1, 20.0, 300.0)
+# Seconds a continuing job spends before its DEM runs (interpreter, Numba cache, the restart).
+JOB_START_S = 15.0
+# Retries are planned for this many times the predicted time (the prediction was 0.35-0.81 of the
+# measured time on other machines).
+RETRY_MARGIN = 3.0
+
+
+def job_limit_s(config: dict) -> float | None:
+    """The site's wall-time limit of one job (max_job_minutes) in seconds, or None."""
+    minutes = config.get("max_job_minutes")
+    return None if minutes is None else 60.0 * float(minutes)
+
+
+def job_stop_after_s(config: dict) -> float | None:
+    """Wall-time budget of a DEM job's simulation under the site's limit (None without one)."""
+    limit = job_limit_s(config)
+    if limit is None:
+        return None
+    share, low, high = JOB_RESERVE_S
+    return limit - min(max(low, share * limit), high, 0.5 * limit)
+
+
+def job_minutes(config: dict, rule: str, wildcards=None) -> int:
+    """Snakemake `runtime` of a job: the rule's request, capped at the site's limit."""
+    request = runtime_minutes(config, rule, wildcards)
+    limit = job_limit_s(config)
+    return request if limit is None else max(1, min(request, int(limit // 60)))
+
+
+def job_retries(config: dict, rule: str) -> int | None:
+    """Snakemake `retries` of a DEM rule under the site's limit: enough jobs in turn for
+    RETRY_MARGIN times the rule's longest prediction, each continuing from the checkpoint of
+    the one before; None without a limit (the profile's or command line's retries apply)."""
+    budget = job_stop_after_s(config)
+    if budget is None:
+        return None
+    longest = max((c.seconds for c in rule_costs(config) if c.rule == rule), default=0.0)
+    per_job = max(budget - JOB_START_S, 0.25 * budget)
+    return int(math.ceil(RETRY_MARGIN * longest / per_job)) + 2
+
+
 def format_estimate(config: dict, cores: int = 2) -> str:
     costs = rule_costs(config)
     lines = [f"preset {config['preset']}: N = {config['particles']['count']}, "
