@@ -29,6 +29,7 @@ include: "workflow/rules/analysis.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/claims.smk"
 include: "workflow/rules/accuracy.smk"
+include: "workflow/rules/pilot.smk"
 
 
 report: "workflow/report/workflow.rst"

@@ -28,7 +28,7 @@ rule accuracy_knob:
         knob="|".join(KNOBS),
     threads: 1
     resources:
-        runtime=30,
+        runtime=cost.capped_minutes(config, 30),
     params:
         config=wf.rule_config(config, "accuracy"),
     script:

@@ -26,6 +26,16 @@ properties:
     exclusiveMinimum: 0
     default: 300.0
     description: wall seconds between checkpoints of a DEM rule (also written on SIGTERM)
+  pilot_budget_s:
+    type: number
+    exclusiveMinimum: 0
+    default: 30.0
+    description: wall seconds of each measurement of the pilot (`snakemake pilot`)
+  pilot_budget_s:
+    type: number
+    exclusiveMinimum: 0
+    default: 30.0
+    description: wall seconds of each measurement of the pilot (`snakemake pilot`)
   max_job_minutes:
     type: [number, "null"]
     exclusiveMinimum: 0

@@ -87,8 +87,52 @@ def _sim_seconds(n, steps, frictional, threads, frames, rows, kind="load"):
             + rows * n * SECONDS_PER_PARTICLE_ROW)
 
 
-def rule_costs(config: dict) -> list[RuleCost]:
-    """Predicted cost of every simulation and topology rule of a validated preset."""
+def rule_costs(config: dict, use_pilot: bool = True) -> list[RuleCost]:
+    """Predicted cost of every simulation and topology rule of a validated preset: from the
+    preset's pilot (`packings.workflow.pilot`) where one ran on hardware like this machine's
+    (DEM rules), else from the reference constants above."""
+    costs = _model_costs(config)
+    pilot = _pilot(config) if use_pilot else None
+    if pilot is None:
+        return costs
+    from packings.workflow.pilot import predictions
+
+    hours = predictions(config, pilot).set_index("rule")["predicted_hours"].to_dict()
+    for c in costs:
+        name = _dem_rule_name(c)
+        if name in hours:
+            c.seconds = 3600.0 * float(hours[name])
+    return costs
+
+
+def _pilot(config: dict):
+    from packings.workflow.pilot import load_for_this_machine
+
+    return load_for_this_machine(config)
+
+
+def cost_source(config: dict) -> str:
+    """Which numbers `rule_costs` uses, in words."""
+    pilot = _pilot(config)
+    if pilot is None:
+        return ("reference constants (2-core x86-64 VM); run `snakemake pilot` for this "
+                "machine's")
+    return (f"the pilot of {pilot['date']} on {pilot['machine']['cpu']} "
+            f"({pilot['machine']['cores']} cores, {pilot['machine']['host']})")
+
+
+def _dem_rule_name(c: RuleCost) -> str:
+    if c.rule == "initial":
+        return "initial"
+    values = [part.split("=")[1] for part in c.wildcards.split(", ")] if c.wildcards else []
+    if c.rule == "load":
+        return f"load_mu{values[0]}"
+    if c.rule == "zoom":
+        return f"zoom_mu{values[0]}_rate{values[1]}"
+    return ""
+
+
+def _model_costs(config: dict) -> list[RuleCost]:
     n = int(config["particles"]["count"])
     dt = time_step(config)
     threads = int(config["threads"])
@@ -175,6 +219,12 @@ def job_minutes(config: dict, rule: str, wildcards=None) -> int:
     return request if limit is None else max(1, min(request, int(limit // 60)))
 
 
+def capped_minutes(config: dict, minutes: int) -> int:
+    """A fixed `runtime` request, capped at the site's limit."""
+    limit = job_limit_s(config)
+    return minutes if limit is None else max(1, min(minutes, int(limit // 60)))
+
+
 def job_retries(config: dict, rule: str) -> int | None:
     """Snakemake `retries` of a DEM rule under the site's limit: enough jobs in turn for
     RETRY_MARGIN times the rule's longest prediction, each continuing from the checkpoint of
@@ -191,6 +241,7 @@ def format_estimate(config: dict, cores: int = 2) -> str:
     costs = rule_costs(config)
     lines = [f"preset {config['preset']}: N = {config['particles']['count']}, "
              f"dt = {time_step(config):.4g}, threads per rule = {config['threads']}",
+             f"DEM costs from {cost_source(config)}",
              f"{'rule':<15}{'wildcards':<26}{'steps':>12}{'particle-steps':>16}{'frames':>8}"
              f"{'predicted':>12}"]
     for c in costs:
