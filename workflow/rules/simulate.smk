@@ -14,7 +14,7 @@ rule initial:
     resources:
         mem_mb=SIM_MEM_MB,
         runtime=cost.job_minutes(config, "initial"),
-    retries: cost.job_retries(config, "initial")
+    retries: dem_retries("initial")
     params:
         kind="initial",
         config=wf.rule_config(config, "initial"),
@@ -38,7 +38,7 @@ rule load:
     resources:
         mem_mb=SIM_MEM_MB,
         runtime=lambda wc: cost.job_minutes(config, "load", wc),
-    retries: cost.job_retries(config, "load")
+    retries: dem_retries("load")
     params:
         kind="load",
         config=wf.rule_config(config, "load"),
@@ -61,7 +61,7 @@ rule zoom:
     resources:
         mem_mb=SIM_MEM_MB,
         runtime=lambda wc: cost.job_minutes(config, "zoom", wc),
-    retries: cost.job_retries(config, "zoom")
+    retries: dem_retries("zoom")
     params:
         kind="zoom",
         config=wf.rule_config(config, "zoom"),
