@@ -10,13 +10,6 @@ N_PARTICLES = int(config["particles"]["count"])
 SIM_MEM_MB = wf.sim_mem_mb(N_PARTICLES)
 
 
-def dem_retries(rule):
-    """A DEM rule's retries under a site's job limit (jobs in turn, each continuing from the
-    last checkpoint). Inside a cluster job Snakemake runs the rule once: a retry there would run
-    on past the job's limit; the submitting side resubmits."""
-    return 0 if workflow.remote_exec else cost.job_retries(config, rule)
-
-
 wildcard_constraints:
     mu=r"[0-9.e+-]+",
     rate=r"[0-9.e+-]+",

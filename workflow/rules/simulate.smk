@@ -14,7 +14,7 @@ rule initial:
     resources:
         mem_mb=SIM_MEM_MB,
         runtime=cost.job_minutes(config, "initial"),
-    retries: dem_retries("initial")
+    retries: cost.job_retries(config, "initial", in_cluster_job=workflow.remote_exec)
     params:
         kind="initial",
         config=wf.rule_config(config, "initial"),
@@ -38,7 +38,7 @@ rule load:
     resources:
         mem_mb=SIM_MEM_MB,
         runtime=lambda wc: cost.job_minutes(config, "load", wc),
-    retries: dem_retries("load")
+    retries: cost.job_retries(config, "load", in_cluster_job=workflow.remote_exec)
     params:
         kind="load",
         config=wf.rule_config(config, "load"),
@@ -61,7 +61,7 @@ rule zoom:
     resources:
         mem_mb=SIM_MEM_MB,
         runtime=lambda wc: cost.job_minutes(config, "zoom", wc),
-    retries: dem_retries("zoom")
+    retries: cost.job_retries(config, "zoom", in_cluster_job=workflow.remote_exec)
     params:
         kind="zoom",
         config=wf.rule_config(config, "zoom"),

@@ -225,10 +225,14 @@ def capped_minutes(config: dict, minutes: int) -> int:
     return minutes if limit is None else max(1, min(minutes, int(limit // 60)))
 
 
-def job_retries(config: dict, rule: str) -> int | None:
+def job_retries(config: dict, rule: str, in_cluster_job: bool = False) -> int | None:
     """Snakemake `retries` of a DEM rule under the site's limit: enough jobs in turn for
     RETRY_MARGIN times the rule's longest prediction, each continuing from the checkpoint of
-    the one before; None without a limit (the profile's or command line's retries apply)."""
+    the one before; None without a limit (the profile's or command line's retries apply).
+    Inside a cluster job (`in_cluster_job`: Snakemake's remote execution) the rule runs once: a
+    retry there would run on past the job's limit; the submitting side resubmits."""
+    if in_cluster_job:
+        return 0
     budget = job_stop_after_s(config)
     if budget is None:
         return None
