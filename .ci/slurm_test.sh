@@ -4,18 +4,8 @@
 # Needs root (apt-get install slurm-wlm munge if missing). Tears the cluster down on any exit.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-repo=$PWD
-export PATH="$repo/.venv/bin:$PATH"
-if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
-  apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq slurm-wlm munge >/dev/null
-fi
-python -m pip install -q -e '.[slurm]'
-work=$(mktemp -d)
-state="$work/cluster"
-trap 'profiles/slurm/local-cluster.sh down "$state" || true; rm -rf "$work"' EXIT
-profiles/slurm/local-cluster.sh up "$state"
-export SLURM_CONF="$state/slurm.conf"
+source .ci/local_cluster.sh
+local_cluster
 # a copy of the tracked workflow, so the SLURM run cannot touch the local results
 git ls-files -z | xargs -0 -I{} cp --parents {} "$work/"
 target=results/smoke/analysis/table1.csv

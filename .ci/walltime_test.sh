@@ -5,18 +5,8 @@
 # the one before, bit-identical to one uninterrupted local run. Needs root (slurm-wlm, munge).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-repo=$PWD
-export PATH="$repo/.venv/bin:$PATH"
-if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
-  apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq slurm-wlm munge >/dev/null
-fi
-python -m pip install -q -e '.[slurm]'
-work=$(mktemp -d)
-state="$work/cluster"
-trap 'profiles/slurm/local-cluster.sh down "$state" || true; rm -rf "$work"' EXIT
-profiles/slurm/local-cluster.sh up "$state" --max-time 1
-export SLURM_CONF="$state/slurm.conf"
+source .ci/local_cluster.sh
+local_cluster --max-time 1
 for copy in local slurm; do
   mkdir -p "$work/$copy"
   git ls-files -z | xargs -0 -I{} cp --parents {} "$work/$copy/"
