@@ -115,7 +115,9 @@ class HDF5Sink:
         self.n_rows = 0
         self.last_flush = time.monotonic()
         self.broken = False  # a write failed: the open file is only closed, never written again
-        self.deferred: str | None = None  # a failure HDF5 reported only while freeing a buffer
+        # a failure HDF5 reported only while freeing a buffer: (reason, errno)
+        self.deferred: tuple[str, int | None] | None = None
+        self._previous_hook = None  # (unraisablehook, excepthook) while the file is open
 
     def _watch_deferred_failures(self) -> None:
         """HDF5 writes cached chunks when it evicts them, and h5py reports a failure there
@@ -129,7 +131,7 @@ class HDF5Sink:
             text = str(exc)
             if "file write failed" in text and name in text:
                 if self.deferred is None:
-                    self.deferred = _reason(exc)[0]
+                    self.deferred = _reason(exc)
                 return True
             return False
 
@@ -147,8 +149,7 @@ class HDF5Sink:
     def _check_deferred(self) -> None:
         if self.deferred is not None:
             self.broken = True
-            raise OutputWriteError(self.path, self.deferred, errno.ENOSPC
-                                   if "space" in self.deferred else None)
+            raise OutputWriteError(self.path, *self.deferred)
 
     def _failed(self, exc: BaseException) -> OutputWriteError:
         self.broken = True
@@ -189,7 +190,7 @@ class HDF5Sink:
         ensure_space(self.path, self._frame_bytes(0))
         f = h5py.File(self.path, "w", libver="latest")
         self.file = f
-        if getattr(self, "_previous_hook", None) is None:
+        if self._previous_hook is None:
             self._watch_deferred_failures()
         n = d.shape[0]
         for key, value in meta.items():
@@ -363,7 +364,7 @@ class HDF5Sink:
         try:
             self._close(summary, complete)
         finally:
-            if getattr(self, "_previous_hook", None) is not None and self.file is None:
+            if self._previous_hook is not None and self.file is None:
                 import gc
 
                 gc.collect()  # frees h5py's objects of the file while the hook still listens
