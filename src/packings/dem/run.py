@@ -379,7 +379,7 @@ class Checkpointer:
         else:
             position = {**position, "preparation": 1}
         if self.totals is not None:
-            position = {**position, **self.totals.position(self.sim.state.step)}
+            position = {**position, **self.totals.position()}
         write_checkpoint(self.path, self.sim.frame(-1, "checkpoint"), self.sim.state.d,
                          position, counters, self.digest)
         self.last = time.monotonic()
@@ -402,7 +402,7 @@ class RunTotals:
     def wall_s(self) -> float:
         return self.wall_ms_before / 1000.0 + time.perf_counter() - self.t0
 
-    def position(self, step: int) -> dict:
+    def position(self) -> dict:
         return {"first_step": self.first_step, "wall_ms": int(round(1000 * self.wall_s())),
                 "attempts": self.attempts}
 
@@ -651,11 +651,11 @@ def _simulate_to_file(scene: Scene, output: Path, threads, log, stop: StopSignal
         if resume is None:
             part.unlink(missing_ok=True)  # a failed run is no result, partial or not
         raise
-    sink.close(totals.summary({k: v for k, v in summary.items() if k != "effects"},
-                              sim.state.step, sim.state.n))
+    summary = totals.summary(summary, sim.state.step, sim.state.n)
+    sink.close({k: v for k, v in summary.items() if k != "effects"})
     _remove_checkpoints(ckpt)
-    _print_done(totals.summary(summary, sim.state.step, sim.state.n), log)
-    return totals.summary(summary, sim.state.step, sim.state.n)
+    _print_done(summary, log)
+    return summary
 
 
 def _remove_checkpoints(ckpt: Path) -> None:
