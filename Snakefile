@@ -12,7 +12,9 @@ configfile: "config.yaml"
 # One-line message naming the offending key before Snakemake's own (verbose) validation,
 # which then fills in the schema's defaults.
 from packings.config import ConfigError, validate as check_config
+from packings.workflow.preset import normalise_command_line
 
+normalise_command_line(config)
 try:
     check_config(config, "workflow/schemas/config.schema.yaml")
 except ConfigError as err:

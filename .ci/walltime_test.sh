@@ -19,7 +19,7 @@ preparation: {strain_rate: 1.0e-2}
 loading: {strain_rate: 2.0e-6, phi_max: 0.70, series_every_strain: 5.0e-4, frames_every_strain: 2.0e-2}
 YAML
 done
-target=results/walltime/sim/load_mu0.1.h5
+target=results/walltime/seed7/sim/load_mu0.1.h5
 start=$(date +%s)
 (cd "$work/local" && snakemake "$target" --cores 2 --configfile walltime.yaml --quiet)
 echo "walltime: one local job took $(( $(date +%s) - start )) s"

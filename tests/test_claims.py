@@ -5,6 +5,7 @@ inputs, and the report captions that show the verdicts."""
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import jinja2
@@ -302,12 +303,14 @@ def _window_rows():
 @pytest.fixture(scope="module")
 def synthetic(tmp_path_factory, config):
     root = tmp_path_factory.mktemp("claims") / "results" / "synthetic"
-    a = root / "analysis"
+    a = root / f"seed{config['seed']}" / "analysis"  # the one realisation's tables
     a.mkdir(parents=True)
     rng = np.random.default_rng(4)
     _write_loading(a, rng, reference_table1())
     _write_zoom(a, rng, config)
-    _window_rows().to_csv(a / "window_averages.csv", index=False)
+    (root / "analysis").mkdir()
+    (a / "table1.csv").rename(root / "analysis/table1.csv")  # the tables over realisations
+    _window_rows().to_csv(root / "analysis/window_averages.csv", index=False)
     return root
 
 
@@ -434,3 +437,29 @@ def test_report_caption_names_its_claims_and_includes_their_verdicts(table, name
     assert "Verdicts on this run" in html and C.HOLDS in html
     without = _render(env.from_string(raw).render(snakemake=_Snakemake, files=[]))
     assert "snakemake claims" in without and "Verdicts on this run" not in without
+
+
+def test_event_counts_are_summed_over_realisations_and_say_how_many(config, synthetic,
+                                                                    tmp_path):
+    """Two realisations: the event-count claims add both windows' events and rest on both;
+    a claim on one realisation's series says it rests on one."""
+    import shutil
+
+    root = tmp_path / "results" / "two"
+    shutil.copytree(synthetic, root)
+    shutil.copytree(root / f"seed{config['seed']}", root / "seed99")
+    for summary in (root / "seed99/analysis").glob("*_event_summary.csv"):
+        df = pd.read_csv(summary)
+        df["n_events"] += 1
+        df.to_csv(summary, index=False)
+    two = {**config, "seeds": [config["seed"], 99]}
+    both = C.claims_table(C.load_inputs(two, root)).set_index("id")
+    one = C.claims_table(C.load_inputs(config, synthetic)).set_index("id")
+    assert both.loc["F4a", "n_realisations"] == 2 and one.loc["F4a", "n_realisations"] == 1
+    assert "summed over 2 realisations" in both.loc["F4a", "run"]
+    n1 = [int(x) for x in re.findall(r": (\d+)", one.loc["F4a", "run"].split("(")[1])]
+    n2 = [int(x) for x in re.findall(r": (\d+)", both.loc["F4a", "run"].split("(")[1])]
+    assert n2 == [2 * a + 1 for a in n1]
+    assert both.loc["F4b", "n_realisations"] == 2
+    per_run = both[both["n_realisations"] == 1]
+    assert len(per_run) and set(both["n_realisations"]) == {1, 2}

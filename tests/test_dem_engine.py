@@ -594,3 +594,33 @@ def test_numbering_curve_is_chosen_by_size_and_keeps_cells_contiguous(monkeypatc
     assert np.array_equal(spatial_order(st.x, st.box, curve="lexicographic"), np.arange(st.n))
     sim = Simulation(scene(), st)
     assert sim.observe(0.0, 0)["n_contacts"] == 0
+
+
+def test_an_unrecorded_stage_writes_nothing_and_changes_no_bit(dense):
+    """`record: false` (a zoom's run-in): the stage writes no series row and no frame; the next
+    stage starts with a row and a frame of its start state; the trajectory is the recorded
+    run's to the last bit."""
+    sc = scene(contact={"mu": 0.1}, background={"gamma_b": 0.0025})
+    sim0 = Simulation(sc, copy_state(dense))
+    target = 1.03 * sum(sim0.pressure())
+    run_in = {"strain_rate": 1e-3, "until": {"pressure": target}}
+    window = {"strain_rate": 1e-3, "until": {"steps": 120}}
+    out = {"frames_every": {"steps": 37}, "series_every": {"steps": 10}}
+    sim_a, recorded = run(sc, copy_state(dense), [run_in, window], out)
+    sim_b, quiet = run(sc, copy_state(dense),
+                       [{"strain_rate": 2e-3, "until": {"steps": 50}, "record": False},
+                        {**run_in, "record": False}, window], out)
+    sim_c, loud = run(sc, copy_state(dense), [{"strain_rate": 2e-3, "until": {"steps": 50}},
+                                              run_in, window], out)
+    assert np.array_equal(sim_b.state.x, sim_c.state.x)
+    assert np.array_equal(sim_b.state.v, sim_c.state.v)
+    assert {f["stage"] for f in quiet.frames} == {2} and {r["stage"] for r in quiet.rows} == {2}
+    assert quiet.frames[0]["reason"] == "start"
+    steps = [f["step"] for f in quiet.frames]
+    assert set(np.diff(steps[:-1])) == {37}  # one grid from the window's start
+    assert quiet.rows[0]["step"] == steps[0] and len(quiet.rows) == 1 + 120 // 10
+    # the unrecorded run-in ends where the recorded one does (the same stop, p >= target);
+    # from there on the frames are the recorded run's
+    assert steps == [f["step"] for f in loud.frames if f["stage"] == 2 or
+                     f["reason"] == "end of stage (pressure)"]
+    assert len([f for f in recorded.frames if f["stage"] == 0]) > 2

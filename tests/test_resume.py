@@ -104,7 +104,7 @@ def _workflow_copies(tmp_path, names, **preset_changes):
     return copies
 
 
-SNAKEMAKE_TARGET = "results/resume/sim/load_mu0.1.h5"
+SNAKEMAKE_TARGET = "results/resume/seed2024/sim/load_mu0.1.h5"
 SNAKEMAKE_CMD = ["snakemake", "--cores", "1", SNAKEMAKE_TARGET, "--configfile", "resume.yaml"]
 
 
@@ -153,7 +153,7 @@ def test_a_terminated_snakemake_job_exits_75_with_its_reason_in_the_log(tmp_path
     out, _ = proc.communicate(timeout=120)
     assert proc.returncode != 0
     assert "exit status 75" in out, out[-3000:]
-    log = Path(d / "results/resume/logs/load_mu0.1.log").read_text().strip().splitlines()
+    log = Path(d / "results/resume/seed2024/logs/load_mu0.1.log").read_text().strip().splitlines()
     assert log[-1].startswith("packings simulate: interrupted: stopped at step"), log[-5:]
     assert ckpt.exists() and (d / (SNAKEMAKE_TARGET + ".part")).exists()
     subprocess.run(SNAKEMAKE_CMD, cwd=d, check=True, capture_output=True)

@@ -9,7 +9,9 @@ KNOBS = [
     "distance_tolerance",
     "preparation",
 ]
-ZOOM01 = f"{RESULTS}/sim/zoom_mu0.1_rate{ZOOM_RATE}.h5"
+# the knobs that need a zoom window use the first realisation's
+FIRST = wf.realisation_dir(RESULTS, SEEDS[0])
+ZOOM01 = f"{FIRST}/sim/zoom_mu0.1_rate{ZOOM_RATE}.h5"
 
 
 rule accuracy_knob:
@@ -38,7 +40,7 @@ rule accuracy_knob:
 rule accuracy_cost_model:
     """Predicted (cost model) against measured wall and CPU time of the preset's DEM rules."""
     input:
-        f"{RESULTS}/analysis/table1.csv",
+        f"{FIRST}/analysis/table1.csv",
     output:
         f"{ACC}/cost_model.csv",
     log:
@@ -46,7 +48,7 @@ rule accuracy_cost_model:
     localrule: True
     params:
         config=wf.rule_config(config, "accuracy"),
-        benchmarks=f"{RESULTS}/benchmarks",
+        benchmarks=f"{FIRST}/benchmarks",
     script:
         "../scripts/accuracy.py"
 

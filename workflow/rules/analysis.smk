@@ -1,14 +1,16 @@
-# Classical measures and per-mu window averages from the DEM runs and their topology.
+# Classical measures and per-mu window averages from the DEM runs and their topology: per
+# realisation (results/<preset>/seed<S>/analysis/), then over the realisations
+# (results/<preset>/analysis/: means and seed-to-seed spreads, event counts).
 
 
 rule series_csv:
     """Time series of one run as CSV (with E_k/E_p)."""
     input:
-        run=f"{RESULTS}/sim/{{run}}.h5",
+        run=f"{REAL}/sim/{{run}}.h5",
     output:
-        f"{RESULTS}/analysis/{{run}}_series.csv",
+        f"{REAL}/analysis/{{run}}_series.csv",
     log:
-        f"{RESULTS}/logs/series_{{run}}.log",
+        f"{REAL}/logs/series_{{run}}.log",
     wildcard_constraints:
         run=r"(load|zoom)_mu[^/]+",
     localrule: True
@@ -21,13 +23,13 @@ rule series_csv:
 rule zoom_frames:
     """Per-frame table of a zoom run (forces, gained/lost contacts) and its events."""
     input:
-        run=f"{RESULTS}/sim/zoom_mu{{mu}}_rate{{rate}}.h5",
+        run=f"{REAL}/sim/zoom_mu{{mu}}_rate{{rate}}.h5",
     output:
-        frames=f"{RESULTS}/analysis/zoom_mu{{mu}}_rate{{rate}}_frames.csv",
-        events=f"{RESULTS}/analysis/zoom_mu{{mu}}_rate{{rate}}_events.csv",
-        summary=f"{RESULTS}/analysis/zoom_mu{{mu}}_rate{{rate}}_event_summary.csv",
+        frames=f"{REAL}/analysis/zoom_mu{{mu}}_rate{{rate}}_frames.csv",
+        events=f"{REAL}/analysis/zoom_mu{{mu}}_rate{{rate}}_events.csv",
+        summary=f"{REAL}/analysis/zoom_mu{{mu}}_rate{{rate}}_event_summary.csv",
     log:
-        f"{RESULTS}/logs/zoom_frames_mu{{mu}}_rate{{rate}}.log",
+        f"{REAL}/logs/zoom_frames_mu{{mu}}_rate{{rate}}.log",
     params:
         kind="frames",
         events=config["events"],
@@ -35,18 +37,19 @@ rule zoom_frames:
         "../scripts/analysis.py"
 
 
-rule window_averages:
-    """Pressure-window averages per mu at the zoom rate (Figs 10-12, 14-18)."""
+rule window_averages_realisation:
+    """Pressure-window averages per mu at the zoom rate of one realisation."""
     input:
-        frames=expand(f"{RESULTS}/analysis/zoom_mu{{mu}}_rate{ZOOM_RATE}_frames.csv", mu=MUS),
-        measures=expand(f"{RESULTS}/analysis/zoom_mu{{mu}}_rate{ZOOM_RATE}_measures.csv", mu=MUS),
-        distances=expand(
-            f"{RESULTS}/analysis/zoom_mu{{mu}}_rate{ZOOM_RATE}_distances.csv", mu=MUS
-        ),
+        frames=expand(f"{REAL}/analysis/zoom_mu{{mu}}_rate{ZOOM_RATE}_frames.csv", mu=MUS,
+                      allow_missing=True),
+        measures=expand(f"{REAL}/analysis/zoom_mu{{mu}}_rate{ZOOM_RATE}_measures.csv", mu=MUS,
+                        allow_missing=True),
+        distances=expand(f"{REAL}/analysis/zoom_mu{{mu}}_rate{ZOOM_RATE}_distances.csv",
+                         mu=MUS, allow_missing=True),
     output:
-        f"{RESULTS}/analysis/window_averages.csv",
+        f"{REAL}/analysis/window_averages.csv",
     log:
-        f"{RESULTS}/logs/window_averages.log",
+        f"{REAL}/logs/window_averages.log",
     localrule: True
     params:
         kind="window",
@@ -56,15 +59,31 @@ rule window_averages:
         "../scripts/analysis.py"
 
 
-rule table1_data:
-    """Table 1: phi_j, phi(p_z), E_k/E_p(p_z), C(p_z) per mu, with the paper's values."""
+rule window_averages:
+    """Pressure-window averages per mu over the realisations (Figs 10-12, 14-18)."""
     input:
-        series=expand(f"{RESULTS}/analysis/load_mu{{mu}}_series.csv", mu=MUS),
-        runs=expand(f"{RESULTS}/sim/load_mu{{mu}}.h5", mu=MUS),
+        expand(f"{REAL}/analysis/window_averages.csv", seed=SEEDS),
     output:
-        f"{RESULTS}/analysis/table1.csv",
+        f"{RESULTS}/analysis/window_averages.csv",
     log:
-        f"{RESULTS}/logs/table1_data.log",
+        f"{RESULTS}/logs/window_averages.log",
+    localrule: True
+    params:
+        kind="window_ensemble",
+        seeds=SEEDS,
+    script:
+        "../scripts/analysis.py"
+
+
+rule table1_realisation:
+    """Table 1 of one realisation: phi_j, phi(p_z), E_k/E_p(p_z), C(p_z) per mu."""
+    input:
+        series=expand(f"{REAL}/analysis/load_mu{{mu}}_series.csv", mu=MUS, allow_missing=True),
+        runs=expand(f"{REAL}/sim/load_mu{{mu}}.h5", mu=MUS, allow_missing=True),
+    output:
+        f"{REAL}/analysis/table1.csv",
+    log:
+        f"{REAL}/logs/table1_data.log",
     localrule: True
     params:
         kind="table1",
@@ -75,17 +94,53 @@ rule table1_data:
         "../scripts/analysis.py"
 
 
+rule table1_data:
+    """Table 1 over the realisations: mean and seed-to-seed sd per mu, with the paper's
+    values."""
+    input:
+        expand(f"{REAL}/analysis/table1.csv", seed=SEEDS),
+    output:
+        f"{RESULTS}/analysis/table1.csv",
+    log:
+        f"{RESULTS}/logs/table1_data.log",
+    localrule: True
+    params:
+        kind="table1_ensemble",
+        seeds=SEEDS,
+    script:
+        "../scripts/analysis.py"
+
+
+rule event_counts:
+    """Events and undershoots of every zoom window, per realisation and summed over them."""
+    input:
+        summaries=[f"{RESULTS}/seed{s}/analysis/zoom_mu{m}_rate{r}_event_summary.csv"
+                   for s in SEEDS for m, r in ZOOM_RUNS],
+        series=[f"{RESULTS}/seed{s}/analysis/zoom_mu{m}_rate{r}_series.csv"
+                for s in SEEDS for m, r in ZOOM_RUNS],
+    output:
+        f"{RESULTS}/analysis/event_counts.csv",
+    log:
+        f"{RESULTS}/logs/event_counts.log",
+    localrule: True
+    params:
+        kind="event_counts",
+        runs=[(s, float(m), float(r)) for s in SEEDS for m, r in ZOOM_RUNS],
+    script:
+        "../scripts/analysis.py"
+
+
 rule event_particles:
     """Particles gaining / losing contacts from before to after the largest event of mu = 0.1,
     its decay included (Fig. 5b)."""
     input:
-        run=f"{RESULTS}/sim/zoom_mu0.1_rate{ZOOM_RATE}.h5",
-        frames=f"{RESULTS}/analysis/zoom_mu0.1_rate{ZOOM_RATE}_frames.csv",
-        events=f"{RESULTS}/analysis/zoom_mu0.1_rate{ZOOM_RATE}_events.csv",
+        run=f"{REAL}/sim/zoom_mu0.1_rate{ZOOM_RATE}.h5",
+        frames=f"{REAL}/analysis/zoom_mu0.1_rate{ZOOM_RATE}_frames.csv",
+        events=f"{REAL}/analysis/zoom_mu0.1_rate{ZOOM_RATE}_events.csv",
     output:
-        f"{RESULTS}/analysis/event_particles.csv",
+        f"{REAL}/analysis/event_particles.csv",
     log:
-        f"{RESULTS}/logs/event_particles.log",
+        f"{REAL}/logs/event_particles.log",
     localrule: True
     params:
         kind="event_particles",

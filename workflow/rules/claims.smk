@@ -20,7 +20,7 @@ rule claims:
         f"{RESULTS}/logs/claims.log",
     localrule: True
     params:
-        config={k: config[k] for k in CLAIM_KEYS if k in config},
+        config={**{k: config[k] for k in CLAIM_KEYS if k in config}, "seeds": SEEDS},
         paper_preset="workflow/presets/paper.yaml",
     script:
         "../scripts/claims.py"

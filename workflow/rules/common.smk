@@ -2,15 +2,19 @@
 from packings.workflow import cost
 import packings.workflow as wf
 
+SEEDS = wf.seeds(config)
 MUS = wf.mu_labels(config)
 ZOOM_RATE = wf.label(config["zoom"]["strain_rate"])
 ZOOM_RUNS = wf.zoom_runs(config)
 THREADS = int(config["threads"])
 N_PARTICLES = int(config["particles"]["count"])
 SIM_MEM_MB = wf.sim_mem_mb(N_PARTICLES)
+# one realisation's runs, topology, tables, logs and benchmarks: results/<preset>/seed<S>/
+REAL = f"{RESULTS}/seed{{seed}}"
 
 
 wildcard_constraints:
+    seed=r"[0-9]+",
     mu=r"[0-9.e+-]+",
     rate=r"[0-9.e+-]+",
 

@@ -46,4 +46,5 @@ rule table1:
         "../scripts/figure.py"
 
 
-ARTEFACTS += [f"{RESULTS}/tables/table1.md", f"{RESULTS}/tables/table1.csv"]
+ARTEFACTS += [f"{RESULTS}/tables/table1.md", f"{RESULTS}/tables/table1.csv",
+              f"{RESULTS}/analysis/event_counts.csv"]

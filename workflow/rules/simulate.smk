@@ -1,15 +1,16 @@
-# DEM stages: the common frictionless packing, one loading branch per mu, zoom windows.
+# DEM stages of each realisation (seed): the common frictionless packing, one loading branch
+# per mu, zoom windows.
 
 
 rule initial:
     """One random frictionless packing at phi0; every mu starts from it (paper Sec. 3.1)."""
     output:
-        run=protected(f"{RESULTS}/sim/initial.h5"),
-        scene=f"{RESULTS}/sim/initial.yaml",
+        run=protected(f"{REAL}/sim/initial.h5"),
+        scene=f"{REAL}/sim/initial.yaml",
     log:
-        f"{RESULTS}/logs/initial.log",
+        f"{REAL}/logs/initial.log",
     benchmark:
-        f"{RESULTS}/benchmarks/initial.tsv"
+        f"{REAL}/benchmarks/initial.tsv"
     threads: THREADS
     resources:
         mem_mb=SIM_MEM_MB,
@@ -17,7 +18,7 @@ rule initial:
     retries: cost.job_retries(config, "initial", in_cluster_job=workflow.remote_exec)
     params:
         kind="initial",
-        config=wf.rule_config(config, "initial"),
+        config=lambda wc: wf.rule_config(config, "initial", wc.seed),
     script:
         "../scripts/simulate.py"
 
@@ -26,14 +27,14 @@ rule load:
     """Isotropic compression at the loading rate from phi0 through p_z (exact frame) to
     phi_max."""
     input:
-        run=f"{RESULTS}/sim/initial.h5",
+        run=f"{REAL}/sim/initial.h5",
     output:
-        run=protected(f"{RESULTS}/sim/load_mu{{mu}}.h5"),
-        scene=f"{RESULTS}/sim/load_mu{{mu}}.yaml",
+        run=protected(f"{REAL}/sim/load_mu{{mu}}.h5"),
+        scene=f"{REAL}/sim/load_mu{{mu}}.yaml",
     log:
-        f"{RESULTS}/logs/load_mu{{mu}}.log",
+        f"{REAL}/logs/load_mu{{mu}}.log",
     benchmark:
-        f"{RESULTS}/benchmarks/load_mu{{mu}}.tsv"
+        f"{REAL}/benchmarks/load_mu{{mu}}.tsv"
     threads: THREADS
     resources:
         mem_mb=SIM_MEM_MB,
@@ -41,7 +42,7 @@ rule load:
     retries: cost.job_retries(config, "load", in_cluster_job=workflow.remote_exec)
     params:
         kind="load",
-        config=wf.rule_config(config, "load"),
+        config=lambda wc: wf.rule_config(config, "load", wc.seed),
     script:
         "../scripts/simulate.py"
 
@@ -49,14 +50,14 @@ rule load:
 rule zoom:
     """Restart at the exact p_z state and compress slowly to p_z + dp with dense frames."""
     input:
-        run=f"{RESULTS}/sim/load_mu{{mu}}.h5",
+        run=f"{REAL}/sim/load_mu{{mu}}.h5",
     output:
-        run=protected(f"{RESULTS}/sim/zoom_mu{{mu}}_rate{{rate}}.h5"),
-        scene=f"{RESULTS}/sim/zoom_mu{{mu}}_rate{{rate}}.yaml",
+        run=protected(f"{REAL}/sim/zoom_mu{{mu}}_rate{{rate}}.h5"),
+        scene=f"{REAL}/sim/zoom_mu{{mu}}_rate{{rate}}.yaml",
     log:
-        f"{RESULTS}/logs/zoom_mu{{mu}}_rate{{rate}}.log",
+        f"{REAL}/logs/zoom_mu{{mu}}_rate{{rate}}.log",
     benchmark:
-        f"{RESULTS}/benchmarks/zoom_mu{{mu}}_rate{{rate}}.tsv"
+        f"{REAL}/benchmarks/zoom_mu{{mu}}_rate{{rate}}.tsv"
     threads: THREADS
     resources:
         mem_mb=SIM_MEM_MB,
@@ -64,6 +65,6 @@ rule zoom:
     retries: cost.job_retries(config, "zoom", in_cluster_job=workflow.remote_exec)
     params:
         kind="zoom",
-        config=wf.rule_config(config, "zoom"),
+        config=lambda wc: wf.rule_config(config, "zoom", wc.seed),
     script:
         "../scripts/simulate.py"

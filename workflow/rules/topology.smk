@@ -4,15 +4,15 @@
 rule topology_zoom:
     """Diagrams (HDF5), measures and W2/bottleneck distances of a zoom run."""
     input:
-        run=f"{RESULTS}/sim/zoom_mu{{mu}}_rate{{rate}}.h5",
+        run=f"{REAL}/sim/zoom_mu{{mu}}_rate{{rate}}.h5",
     output:
-        diagrams=f"{RESULTS}/topology/zoom_mu{{mu}}_rate{{rate}}_diagrams.h5",
-        measures=f"{RESULTS}/analysis/zoom_mu{{mu}}_rate{{rate}}_measures.csv",
-        distances=f"{RESULTS}/analysis/zoom_mu{{mu}}_rate{{rate}}_distances.csv",
+        diagrams=f"{REAL}/topology/zoom_mu{{mu}}_rate{{rate}}_diagrams.h5",
+        measures=f"{REAL}/analysis/zoom_mu{{mu}}_rate{{rate}}_measures.csv",
+        distances=f"{REAL}/analysis/zoom_mu{{mu}}_rate{{rate}}_distances.csv",
     log:
-        f"{RESULTS}/logs/topology_zoom_mu{{mu}}_rate{{rate}}.log",
+        f"{REAL}/logs/topology_zoom_mu{{mu}}_rate{{rate}}.log",
     benchmark:
-        f"{RESULTS}/benchmarks/topology_zoom_mu{{mu}}_rate{{rate}}.tsv"
+        f"{REAL}/benchmarks/topology_zoom_mu{{mu}}_rate{{rate}}.tsv"
     threads: 1
     resources:
         mem_mb=2000,
@@ -27,13 +27,13 @@ rule topology_zoom:
 rule topology_load:
     """Measures (TP, N_G, lifespans) of the loading-branch frames (Figs 3, 13)."""
     input:
-        run=f"{RESULTS}/sim/load_mu{{mu}}.h5",
+        run=f"{REAL}/sim/load_mu{{mu}}.h5",
     output:
-        measures=f"{RESULTS}/analysis/load_mu{{mu}}_measures.csv",
+        measures=f"{REAL}/analysis/load_mu{{mu}}_measures.csv",
     log:
-        f"{RESULTS}/logs/topology_load_mu{{mu}}.log",
+        f"{REAL}/logs/topology_load_mu{{mu}}.log",
     benchmark:
-        f"{RESULTS}/benchmarks/topology_load_mu{{mu}}.tsv"
+        f"{REAL}/benchmarks/topology_load_mu{{mu}}.tsv"
     threads: 1
     resources:
         mem_mb=2000,

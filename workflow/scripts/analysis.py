@@ -5,6 +5,7 @@ import sys
 import pandas as pd
 
 from packings.analysis import EventParams, event_summary, events_of_series, window_averages
+from packings.analysis.ensemble import event_counts, table1_ensemble, window_ensemble
 from packings.analysis.events import event_particles
 from packings.analysis.runs import frame_table, series_table
 from packings.analysis.tables import coordination_of_touching, table1
@@ -44,6 +45,20 @@ with open(sm.log[0], "w") as log:
                                                            int(sm.params.n))
         table1(series, float(sm.params.loading_rate), c_touching=touching).to_csv(
             sm.output[0], index=False)
+    elif kind == "window_ensemble":
+        window_ensemble({s: pd.read_csv(p) for s, p in zip(sm.params.seeds, sm.input,
+                                                            strict=True)}).to_csv(
+            sm.output[0], index=False)
+    elif kind == "table1_ensemble":
+        table1_ensemble({s: pd.read_csv(p) for s, p in zip(sm.params.seeds, sm.input,
+                                                           strict=True)}).to_csv(
+            sm.output[0], index=False)
+    elif kind == "event_counts":
+        keys = [tuple(k) for k in sm.params.runs]
+        summaries = {k: pd.read_csv(p) for k, p in zip(keys, sm.input.summaries, strict=True)}
+        rows = {k: len(pd.read_csv(p, usecols=["strain"]))
+                for k, p in zip(keys, sm.input.series, strict=True)}
+        event_counts(summaries, rows).to_csv(sm.output[0], index=False)
     elif kind == "event_particles":
         event_particles(sm.input.run, pd.read_csv(sm.input.frames),
                         pd.read_csv(sm.input.events)).to_csv(sm.output[0], index=False)

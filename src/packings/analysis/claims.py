@@ -35,7 +35,7 @@ from packings.workflow.cost import human_duration
 HOLDS, FAILS, UNRESOLVED = "holds", "fails", "not resolved here"
 VERDICTS = (HOLDS, FAILS, UNRESOLVED)
 COLUMNS = ["id", "section", "figure", "statement", "quantity", "criterion", "paper", "run",
-           "verdict", "why"]
+           "verdict", "why", "n_realisations"]
 PAPER_N = 4096
 PAPER_LOADING_RATE = 1e-7
 PAPER_ZOOM_RATE = 1e-8
@@ -498,9 +498,18 @@ _SUFFIX = {"series": "series", "frames": "frames", "events": "events",
            "summary": "event_summary", "measures": "measures", "distances": "distances"}
 
 
+# tables of one realisation: a claim that reads them rests on that realisation only
+PER_RUN_TABLES = frozenset({"load_series", "load_measures", "zoom", "event_particles"})
+
+
 @dataclass
 class RunData:
-    """The analysis tables of one run (None / absent keys where a file is missing)."""
+    """The analysis tables of a run (None / absent keys where a file is missing): the per-run
+    tables of its first realisation, the tables over all realisations (`table1`, `window`,
+    `event_counts`), and every realisation's own tables in `per_seed`.
+
+    Reading a per-run table is recorded in `touched`, so that a claim's verdict can say how
+    many realisations it rests on."""
 
     config: dict
     table1: pd.DataFrame | None = None
@@ -510,6 +519,18 @@ class RunData:
     window: pd.DataFrame | None = None
     event_particles: pd.DataFrame | None = None
     notes: dict = field(default_factory=dict)  # cost-model sentences, see cost_notes
+    event_counts: pd.DataFrame | None = None  # analysis/event_counts.csv
+    per_seed: dict = field(default_factory=dict)  # seed -> RunData of that realisation
+    touched: set = field(default_factory=set)
+
+    def __getattribute__(self, name):
+        if name in PER_RUN_TABLES:
+            object.__getattribute__(self, "touched").add(name)
+        return object.__getattribute__(self, name)
+
+    @property
+    def n_realisations(self) -> int:
+        return max(1, len(self.per_seed))
 
     @property
     def n(self) -> int:
@@ -539,23 +560,49 @@ class RunData:
         return sorted(r for (m, r) in self.zoom if math.isclose(m, mu))
 
 
-def input_paths(config: Mapping, results: str | Path) -> dict[str, list[str]]:
-    """The analysis tables the claims read, by kind (the claims rule's inputs)."""
-    import packings.workflow as wf
+def _seeds(config: Mapping) -> list[int]:
+    listed = config.get("seeds")
+    return [int(s) for s in listed] if listed else [int(config.get("seed", 0))]
 
-    a = f"{results}/analysis"
-    mus = wf.mu_labels(config)
-    runs = wf.zoom_runs(config)
-    zr = wf.label(config["zoom"]["strain_rate"])
-    out = {"table1": [f"{a}/table1.csv"],
-           "load_series": [f"{a}/load_mu{m}_series.csv" for m in mus],
+
+def _mu_labels(config: Mapping) -> list[str]:
+    return [f"{float(m):g}" for m in config["mu"]]
+
+
+def _zoom_runs(config: Mapping) -> list[tuple[str, str]]:
+    base = f"{float(config['zoom']['strain_rate']):g}"
+    runs = [(m, base) for m in _mu_labels(config)]
+    if any(math.isclose(float(m), 0.1) for m in config["mu"]):
+        runs += [("0.1", f"{float(r):g}") for r in config["zoom"].get("extra_rates", [])
+                 if f"{float(r):g}" != base]
+    return runs
+
+
+def _seed_paths(config: Mapping, folder: str) -> dict[str, list[str]]:
+    a = f"{folder}/analysis"
+    mus = _mu_labels(config)
+    zr = f"{float(config['zoom']['strain_rate']):g}"
+    out = {"load_series": [f"{a}/load_mu{m}_series.csv" for m in mus],
            "load_measures": [f"{a}/load_mu{m}_measures.csv" for m in mus]}
     for kind in ZOOM_KINDS:
-        out[f"zoom_{kind}"] = [f"{a}/zoom_mu{m}_rate{r}_{_SUFFIX[kind]}.csv" for m, r in runs
+        out[f"zoom_{kind}"] = [f"{a}/zoom_mu{m}_rate{r}_{_SUFFIX[kind]}.csv"
+                               for m, r in _zoom_runs(config)
                                if kind not in ("measures", "distances") or r == zr]
-    out["window"] = [f"{a}/window_averages.csv"]
     has01 = any(math.isclose(float(m), 0.1) for m in config["mu"])
     out["event_particles"] = [f"{a}/event_particles.csv"] if has01 else []
+    return out
+
+
+def input_paths(config: Mapping, results: str | Path) -> dict[str, list[str]]:
+    """The analysis tables the claims read, by kind (the claims rule's inputs): the tables
+    over the realisations in results/<preset>/analysis/, and every realisation's own in
+    results/<preset>/seed<S>/analysis/."""
+    a = f"{results}/analysis"
+    out = {"table1": [f"{a}/table1.csv"], "window": [f"{a}/window_averages.csv"],
+           "event_counts": [f"{a}/event_counts.csv"]}
+    for seed in _seeds(config):
+        for kind, paths in _seed_paths(config, f"{results}/seed{seed}").items():
+            out.setdefault(kind, []).extend(paths)
     return out
 
 
@@ -567,29 +614,40 @@ def _read(path: str | Path) -> pd.DataFrame | None:
     return df
 
 
-def load_inputs(config: Mapping, results: str | Path, notes: Mapping | None = None) -> RunData:
-    """Every table of :func:`input_paths` that exists and parses."""
-    import packings.workflow as wf
-
-    paths = input_paths(config, results)
-    data = RunData(config=dict(config), notes=dict(notes or {}))
-    data.table1 = _read(paths["table1"][0])
-    for m in wf.mu_labels(config):
+def _load_realisation(config: Mapping, folder: str, data: RunData) -> RunData:
+    a = f"{folder}/analysis"
+    for m in _mu_labels(config):
         for kind, store in (("series", data.load_series), ("measures", data.load_measures)):
-            df = _read(f"{results}/analysis/load_mu{m}_{kind}.csv")
+            df = _read(f"{a}/load_mu{m}_{kind}.csv")
             if df is not None:
                 store[float(m)] = df
-    for m, r in wf.zoom_runs(config):
+    for m, r in _zoom_runs(config):
         tables = {}
         for kind in ZOOM_KINDS:
-            df = _read(f"{results}/analysis/zoom_mu{m}_rate{r}_{_SUFFIX[kind]}.csv")
+            df = _read(f"{a}/zoom_mu{m}_rate{r}_{_SUFFIX[kind]}.csv")
             if df is not None:
                 tables[kind] = df
         if tables:
             data.zoom[(float(m), float(r))] = tables
-    data.window = _read(paths["window"][0])
-    if paths["event_particles"]:
-        data.event_particles = _read(paths["event_particles"][0])
+    if any(math.isclose(float(m), 0.1) for m in config["mu"]):
+        data.event_particles = _read(f"{a}/event_particles.csv")
+    data.touched.clear()
+    return data
+
+
+def load_inputs(config: Mapping, results: str | Path, notes: Mapping | None = None) -> RunData:
+    """Every table of :func:`input_paths` that exists and parses: the first realisation's
+    per-run tables at the top, each realisation's in `per_seed`."""
+    seeds = _seeds(config)
+    data = RunData(config=dict(config), notes=dict(notes or {}))
+    _load_realisation(config, f"{results}/seed{seeds[0]}", data)
+    data.table1 = _read(f"{results}/analysis/table1.csv")
+    data.window = _read(f"{results}/analysis/window_averages.csv")
+    data.event_counts = _read(f"{results}/analysis/event_counts.csv")
+    data.per_seed = {seeds[0]: data}
+    for seed in seeds[1:]:
+        data.per_seed[seed] = _load_realisation(
+            config, f"{results}/seed{seed}", RunData(config=dict(config)))
     return data
 
 
@@ -931,8 +989,30 @@ def _f3_converge(d: RunData) -> Verdict:
                ratio_at_least(a, b, 2.0))
 
 
+def _realisations(d: RunData) -> list[RunData]:
+    return list(d.per_seed.values()) or [d]
+
+
+def _summed_counts(d: RunData, mu: float, rate: float | None = None) -> tuple[float, float]:
+    """(events, undershoots) of the zoom run (mu, rate) summed over every realisation that
+    has it; NaN where none has."""
+    before = set(d.touched)
+    counts = [_counts(run.run(mu, rate)) for run in _realisations(d)]
+    if d.per_seed:  # every realisation read: the claim does not rest on the first alone
+        d.touched.intersection_update(before)
+    counts = [c for c in counts if math.isfinite(c[0])]
+    if not counts:
+        return math.nan, math.nan
+    return float(sum(c[0] for c in counts)), float(np.nansum([c[1] for c in counts]))
+
+
 def _counts_by_mu(d: RunData, rate: float | None = None):
-    rows = [(mu, *_counts(t)) for mu, t in d.runs_at(rate)]
+    """(mu, events, undershoots) at a rate, summed over the realisations."""
+    before = set(d.touched)
+    mus = sorted({mu for run in _realisations(d) for mu, _ in run.runs_at(rate)})
+    if d.per_seed:
+        d.touched.intersection_update(before)
+    rows = [(mu, *_summed_counts(d, mu, rate)) for mu in mus]
     rows = [r for r in rows if math.isfinite(r[1])]
     if not rows:
         raise Missing("no event tables of the zoom runs")
@@ -944,14 +1024,17 @@ def _f4_events(d: RunData) -> Verdict:
     mu, ne, _ = _counts_by_mu(d)
     v = falls_with_mu(mu, ne, np.sqrt(np.maximum(ne, 1.0)))
     counts = ", ".join(f"{_mu_text(m)}: {n:g}" for m, n in zip(mu, ne, strict=True))
-    return _at(f"events ({counts}); ", v)
+    k = d.n_realisations
+    return _at(f"events{f' summed over {k} realisations' if k > 1 else ''} ({counts}); ", v)
 
 
 def _f4_mu1(d: RunData) -> Verdict:
-    n = _counts(d.run(1.0))[0]
+    n = _summed_counts(d, 1.0)[0]
     if not math.isfinite(n):
         raise Missing("no event table for mu = 1")
-    return count_between(n, 1, 2)
+    k = d.n_realisations
+    v = count_between(n / k, 1, 2)
+    return _at(f"{n:g} events in {k} realisations, per window: ", v) if k > 1 else v
 
 
 def _baselines(d: RunData, column: str, log: bool = True, positive: bool = False):
@@ -1066,7 +1149,7 @@ def _f6_decay(d: RunData) -> Verdict:
 
 def _f6_undershoots(d: RunData) -> Verdict:
     rates = _rates01(d)
-    counts = np.array([_counts(d.run(0.1, r)) for r in rates], dtype=float)
+    counts = np.array([_summed_counts(d, 0.1, r) for r in rates], dtype=float)
     return undershoots_at_slow_rates(rates, counts[:, 1], counts[:, 0])
 
 
@@ -1477,7 +1560,10 @@ def claims_table(inputs: RunData, claims: Sequence[Claim] | None = None) -> pd.D
     """One row per claim (:data:`COLUMNS`)."""
     rows = []
     for c in CLAIMS if claims is None else claims:
+        inputs.touched.clear()
         v, explain = evaluate(c, inputs)
+        # a verdict that read one realisation's own tables rests on that one alone
+        used = 1 if inputs.touched & PER_RUN_TABLES else inputs.n_realisations
         why = v.why.strip().rstrip(".")
         if v.verdict != HOLDS:
             notes = " ".join(inputs.notes[k] for k in c.needs if inputs.notes.get(k)) \
@@ -1490,7 +1576,8 @@ def claims_table(inputs: RunData, claims: Sequence[Claim] | None = None) -> pd.D
         rows.append({"id": c.id, "section": c.section, "figure": figure_text(c.figures),
                      "statement": c.statement, "quantity": c.quantity,
                      "criterion": f"{c.function}: {c.criterion}", "paper": c.paper,
-                     "run": v.value, "verdict": v.verdict, "why": why})
+                     "run": v.value, "verdict": v.verdict, "why": why,
+                     "n_realisations": used})
     return pd.DataFrame(rows, columns=COLUMNS)
 
 
@@ -1515,7 +1602,9 @@ def claims_markdown(df: pd.DataFrame, config: Mapping | None = None) -> str:
               "and decides on ±2σ of this run's own spread: σ of the frames of the pressure "
               "window for window averages, the scatter of a loading branch about a local line "
               "for values at fixed φ or at p_z, block medians of the quiet rows for base-lines "
-              "and levels, √n for counts (one seed per preset, so no seed spread). A slope or "
+              "and levels, √n for counts (summed over the realisations). `n_realisations`: "
+              "the realisations a verdict rests on (1 where it reads one realisation's own "
+              "series; Table 1 and window averages are means over all). A slope or "
               "level holds when its 2σ interval lies on the paper's side, fails when it lies "
               "on the other side, and is not resolved here when it straddles the bound; "
               "`why` gives the reason and, from the cost model (`packings estimate`), what the "

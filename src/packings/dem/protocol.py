@@ -321,20 +321,27 @@ def run_protocol(sim: Simulation, protocol: list[dict], output: dict, sink: Sink
             (kind, target), = stage["until"].items()
             every_series = _interval_steps(output.get("series_every"), sim.dt, erate, "series_every")
             every_frame = _interval_steps(output.get("frames_every"), sim.dt, erate, "frames_every")
+            # a stage that records nothing (a run-in): the next recorded stage starts with a
+            # series row and a frame of the state it starts from
+            recorded = bool(stage.get("record", True))
+            after_unrecorded = k > 0 and not bool(protocol[k - 1].get("record", True))
+            grid_frame = every_frame
+            if not recorded:
+                every_series = every_frame = None
             n_steps = _fixed_steps(kind, target, erate, sim.dt)
             p_target = float(target) if kind == "pressure" else 0.0
             # after the stop, on to the next frame of the grid: the last interval is a full one
-            to_grid = bool(stage.get("end_on_frame")) and sink is not None and every_frame
+            to_grid = bool(stage.get("end_on_frame")) and sink is not None and grid_frame
             if resuming and to_grid and int(resume["n_steps"]) > 0:
                 n_steps, p_target = int(resume["n_steps"]), 0.0
             elif kind == "phi" and resuming:
                 n_steps = int(resume["n_steps"])
             elif kind == "phi":
                 n_steps = _steps_to_phi(idx, float(target), st.phi(), erate, sim.dt)
-            if sink is not None and not resuming:
-                if k == 0 or every_series:
+            if sink is not None and not resuming and recorded:
+                if k == 0 or every_series or after_unrecorded:
                     sink.series(sim.observe(erate, idx))
-                if k == 0 and first_frame:
+                if (k == 0 and first_frame) or after_unrecorded:
                     sink.frame(sim.frame(idx, "start"))
             if kind == "pressure":
                 check_stops([stage], None, sim.dt, None, idx)
@@ -357,7 +364,7 @@ def run_protocol(sim: Simulation, protocol: list[dict], output: dict, sink: Sink
                 governor.record(threads, done, time.perf_counter() - t_chunk)
                 done_in_stage += done
                 if status == 2 and to_grid:
-                    n_steps, p_target = done_in_stage + (-done_in_stage) % every_frame, 0.0
+                    n_steps, p_target = done_in_stage + (-done_in_stage) % grid_frame, 0.0
                     status, watch = 0, None
                 elif status == 2:
                     break
@@ -373,7 +380,7 @@ def run_protocol(sim: Simulation, protocol: list[dict], output: dict, sink: Sink
                     raise Interrupted(f"stopped at step {st.step} (stage {idx}); rerun to continue")
                 progress.update(sim, done_in_stage)
             sim.check_finite()
-            if sink is not None:
+            if sink is not None and recorded:
                 if not (every_series and done_in_stage % every_series == 0):
                     sink.series(sim.observe(erate, idx))
                 if not (every_frame and done_in_stage % every_frame == 0):

@@ -85,6 +85,13 @@ def _panel(ax, df: pd.DataFrame, quantity: str, *, scaled: bool, sigma: bool,
     for mcol, scol, colour, marker, lab in series:
         m = D.col(q, mcol)
         s = D.col(q, scol) if scol in q else np.full_like(m, np.nan)
+        # several realisations: bars = seed-to-seed standard deviation of the window means
+        spread = D.col(q, f"{mcol[:-4]}sd_seeds") if f"{mcol[:-4]}sd_seeds" in q else None
+        if spread is not None and np.isfinite(spread).any():
+            s = spread if not sigma else s
+            if sigma:
+                ax.errorbar(x, m, yerr=np.where(np.isfinite(spread), spread, 0.0), ls="none",
+                            color=colour, capsize=2.5, lw=0.8)
         if sigma:
             ax.plot(x[nz], m[nz], color=colour, marker=marker, ms=5, lw=1.0, label=lab)
             ax.plot(x[nz], s[nz], color=colour, marker=">", ms=5, ls="none", mfc="none",
@@ -100,6 +107,10 @@ def _panel(ax, df: pd.DataFrame, quantity: str, *, scaled: bool, sigma: bool,
                 ax.errorbar(x[~nz], m[~nz], yerr=err[~nz], color=S.MU0_COLOUR, marker=marker,
                             ms=5, ls="none", capsize=2.5)
     _zero_axis(ax, x0, all_mus)
+    k = int(pd.to_numeric(q["n_realisations"], errors="coerce").max()) \
+        if "n_realisations" in q and q["n_realisations"].notna().any() else 1
+    if k > 1:
+        S.soft_note(ax, f"bars: sd over {k} realisations")
     missing_zero = np.any(all_mus == 0) and not np.any(mu == 0)
     if missing_zero and (quantity.endswith("_t") or quantity == "F_t/mu"):
         S.soft_note(ax, r"$\mu = 0$: no tangential network" if quantity != "F_t/mu"

@@ -44,6 +44,7 @@ def fig02(load_series: Sequence[str], outputs: Sequence[str], config: Mapping | 
     fig, axes = S.subplots(2, 2, size=(2 * S.PANEL[0] + LEGEND_W, 2 * S.PANEL[1]))
     ax_p, ax_lp, ax_e, ax_c = axes.ravel()
     for mu, df in tables.items():
+        df = D.gaps(df)
         kw = {"color": S.mu_colour(mu), "label": S.mu_label(mu), "lw": 1.0}
         phi = D.col(df, "phi")
         if phi is None or len(df) == 0:
@@ -60,6 +61,7 @@ def fig02(load_series: Sequence[str], outputs: Sequence[str], config: Mapping | 
             ax_c.plot(phi, c, **kw)
     for ax in (ax_p, ax_lp):
         _zoom_lines(ax, config)
+    S.realisations_note(ax_lp, tables)
     S.safe_log(ax_lp)
     S.safe_log(ax_e)
     for ax, sym, what in ((ax_p, "p", "p"), (ax_lp, "p", "p"), (ax_e, "ek_ep", "E_k/E_p"),
@@ -135,6 +137,7 @@ def fig04(zoom_series: Sequence[str], outputs: Sequence[str], config: Mapping | 
     drew = False
     spans = []
     for mu, df in tables.items():
+        df = D.gaps(df)
         colour = S.mu_colour(mu)
         p = D.col(df, "p")
         if p is None or len(df) == 0:
@@ -155,6 +158,7 @@ def fig04(zoom_series: Sequence[str], outputs: Sequence[str], config: Mapping | 
             ax.plot(D.col(ev, "p_peak"), D.positive(D.col(ev, "ratio_peak")), color=colour,
                     **EVENT_MARKER)
     _shade_transients(ax, spans)
+    S.realisations_note(ax, tables)
     S.safe_log(ax)
     S.p_axis(ax)
     ax.set_ylabel(rf"{S.SYM['ek_ep']}, {S.SYM['ea_ep']} (dashed)")
@@ -234,7 +238,7 @@ def _fig05_contacts(ax, frames, dropped, pair, series, rate) -> None:
     ax.set_zorder(ax2.get_zorder() + 1)  # contacts drawn over the energy ratio
     ax.patch.set_visible(False)
     smu = D.pick_mu(series, MU_FIG5)
-    src = series[smu] if smu is not None and len(series[smu]) else frames
+    src = D.gaps(series[smu]) if smu is not None and len(series[smu]) else frames
     e = D.ratio(src, "ek", "ep", direct="ek_ep")
     if e is not None and D.col(src, "p") is not None:
         ax2.plot(D.col(src, "p"), D.positive(e), color=S.RATIO_COLOUR, lw=0.8, alpha=0.85,
@@ -314,6 +318,7 @@ def fig05(zoom_frames: Sequence[str], event_particles: Sequence[str] | str,
     mu = D.pick_mu(frames_by_mu, MU_FIG5)
     frames = frames_by_mu.get(mu, pd.DataFrame()) if mu is not None else pd.DataFrame()
     frames, dropped = D.window_rows(frames, config)
+    frames = D.gaps(frames)  # A and B: frames of the first realisation (the first rows)
     ppaths = D.as_list(event_particles)
     ppath = ppaths[0] if ppaths else None
     particles = D.read_csv(ppath)
@@ -322,6 +327,7 @@ def fig05(zoom_frames: Sequence[str], event_particles: Sequence[str] | str,
     series, _ = D.windowed(series, config)
 
     _fig05_contacts(ax, frames, dropped, pair, series, rate)
+    S.realisations_note(ax, {0: frames})
     S.p_axis(ax)
     ax.set_ylabel("gained / lost contacts")
     _fig05_particles(ax3, particles, pair)
@@ -342,14 +348,25 @@ def baseline_scaling(runs: Mapping[float, pd.DataFrame]) -> tuple[dict[float, fl
     from packings.analysis.events import event_summary, events_of_series
 
     base = {}
-    for r, df in sorted(runs.items()):
-        e = D.ratio(df, "ek", "ep", direct="ek_ep") if len(df) else None
-        if e is None:
-            continue
-        s = pd.DataFrame({"p": df["p"].to_numpy(float), "ek_ep": np.asarray(e, dtype=float),
-                          "strain": df["strain"].to_numpy(float) if "strain" in df
-                          else np.arange(len(df), dtype=float)})
-        base[r] = float(event_summary(s, events_of_series(s))["baseline_ek_ep"].iloc[0])
+    for r, table in sorted(runs.items()):
+        # one base-line per realisation, their geometric mean
+        parts = [g for _, g in table.groupby("seed", sort=False)] if "seed" in table \
+            else [table]
+        logs = []
+        for df in parts:
+            e = D.ratio(df, "ek", "ep", direct="ek_ep") if len(df) else None
+            if e is None:
+                continue
+            s = pd.DataFrame({"p": df["p"].to_numpy(float), "ek_ep": np.asarray(e, dtype=float),
+                              "strain": df["strain"].to_numpy(float) if "strain" in df
+                              else np.arange(len(df), dtype=float)})
+            b = float(event_summary(s, events_of_series(s))["baseline_ek_ep"].iloc[0])
+            if np.isfinite(b) and b > 0:
+                logs.append(np.log10(b))
+        if logs:
+            base[r] = float(10.0 ** np.mean(logs))
+        elif parts:
+            base[r] = np.nan
     slope, _ = D.loglog_fit(list(base), list(base.values()))
     return base, slope
 
@@ -399,7 +416,7 @@ def fig06(zoom_series: Sequence[str], outputs: Sequence[str], config: Mapping | 
     ax, axb = axes[0]
     colours = S.rate_colours(runs)
     for r in sorted(runs):
-        df = runs[r]
+        df = D.gaps(runs[r])
         p = D.col(df, "p")
         e = D.ratio(df, "ek", "ep", direct="ek_ep")
         if p is None or e is None or len(df) == 0:
@@ -408,6 +425,7 @@ def fig06(zoom_series: Sequence[str], outputs: Sequence[str], config: Mapping | 
     S.safe_log(ax)
     S.p_axis(ax)
     ax.set_ylabel(S.SYM["ek_ep"])
+    S.realisations_note(ax, runs)
     base, _ = baseline_scaling(runs)
     fit = _baseline_panel(axb, base, colours)
     S.panel_letters(axes)
@@ -443,11 +461,12 @@ def fig07(zoom_series: Sequence[str], outputs: Sequence[str], config: Mapping | 
         mu = D.pick_mu(tables, want)
         if mu is None:
             continue
-        df = tables[mu]
+        df = D.gaps(tables[mu])
         p, ps = D.col(df, "p"), D.col(df, "p_slide")
         if p is None or ps is None or len(df) == 0:
             continue
         ax.plot(p, D.positive(ps), color=S.mu_colour(mu), lw=1.0, label=S.mu_label(mu))
+    S.realisations_note(ax, tables)
     S.safe_log(ax)
     S.p_axis(ax)
     ax.set_ylabel(S.SYM["p_slide"])

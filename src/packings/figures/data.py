@@ -14,6 +14,7 @@ import pandas as pd
 
 _MU = re.compile(r"mu([^_]+)")
 _RATE = re.compile(r"rate([^_]+)")
+_SEED = re.compile(r"(?:^|/)seed(\d+)/")
 
 
 def as_list(paths) -> list[str]:
@@ -53,6 +54,40 @@ def parse_rate(path: str | Path) -> float | None:
         return None
 
 
+def parse_seed(path: str | Path) -> int | None:
+    """The realisation of a per-run table: the seed of its results/<preset>/seed<S>/ folder."""
+    m = _SEED.search(Path(path).as_posix())
+    return int(m.group(1)) if m else None
+
+
+def _with_seed(df: pd.DataFrame, path) -> pd.DataFrame:
+    seed = parse_seed(path)
+    return df.assign(seed=seed) if seed is not None and len(df) else df
+
+
+def gaps(df: pd.DataFrame | None) -> pd.DataFrame | None:
+    """The rows of every realisation (`seed` column) in turn, with an all-NaN row between
+    two, so that one plotted line per mu breaks into one thin line per realisation; unchanged
+    for one realisation."""
+    if df is None or "seed" not in df or df["seed"].nunique() <= 1:
+        return df
+    parts = []
+    for _, g in df.groupby("seed", sort=False):
+        if parts:
+            parts.append(pd.DataFrame({c: [np.nan] for c in df.columns}))
+        parts.append(g)
+    return pd.concat(parts, ignore_index=True)
+
+
+def n_realisations(tables: Mapping) -> int:
+    """How many realisations (seeds) the tables of a figure come from (1 without seeds)."""
+    seeds = set()
+    for df in tables.values():
+        if df is not None and "seed" in df:
+            seeds.update(int(s) for s in df["seed"].dropna().unique())
+    return max(1, len(seeds))
+
+
 def read_csv(path: str | Path | None, **kw) -> pd.DataFrame:
     """A CSV as a DataFrame; an empty DataFrame for a missing or empty file ('#' lines are
     comments)."""
@@ -86,10 +121,11 @@ def header_comment(path: str | Path | None) -> str:
 
 def by_mu(paths) -> dict[float, pd.DataFrame]:
     """{mu: table} from files named ..._mu{mu}_...; sorted by mu. Files whose mu cannot be
-    parsed use a 'mu' column if they have one."""
+    parsed use a 'mu' column if they have one. The tables of several realisations of one mu
+    are concatenated, with their `seed` (see :func:`gaps`)."""
     out: dict[float, pd.DataFrame] = {}
     for p in as_list(paths):
-        df = read_csv(p)
+        df = _with_seed(read_csv(p), p)
         mu = parse_mu(p)
         if mu is None and "mu" in df and len(df):
             for m, g in df.groupby("mu"):
@@ -102,13 +138,15 @@ def by_mu(paths) -> dict[float, pd.DataFrame]:
 
 
 def by_mu_rate(paths) -> dict[tuple[float, float | None], pd.DataFrame]:
-    """{(mu, rate): table} from files named ..._mu{mu}_rate{rate}_..."""
+    """{(mu, rate): table} from files named ..._mu{mu}_rate{rate}_...; the tables of several
+    realisations concatenated, with their `seed`."""
     out = {}
     for p in as_list(paths):
         mu = parse_mu(p)
         if mu is None:
             continue
-        out[(mu, parse_rate(p))] = read_csv(p)
+        key, df = (mu, parse_rate(p)), _with_seed(read_csv(p), p)
+        out[key] = pd.concat([out[key], df], ignore_index=True) if key in out else df
     return dict(sorted(out.items(), key=lambda kv: (kv[0][0], kv[0][1] or 0.0)))
 
 

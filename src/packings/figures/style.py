@@ -262,3 +262,12 @@ def save(fig, outputs: Sequence[str | Path]) -> None:
         kw = {"dpi": PNG_DPI} if fmt == "png" else {}
         fig.savefig(out, format=fmt, **kw)
     plt.close(fig)
+
+
+def realisations_note(ax, tables) -> None:
+    """'k realisations, one line each' in the legend when the tables hold several seeds."""
+    from . import data as D
+
+    k = D.n_realisations(tables)
+    if k > 1:
+        soft_note(ax, f"{k} realisations, one line each")

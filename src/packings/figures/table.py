@@ -56,10 +56,14 @@ def side_by_side(df: pd.DataFrame) -> pd.DataFrame:
     """One row per mu: ours, paper's and difference for each Table 1 quantity."""
     rows = []
     for _, r in df.sort_values("mu").iterrows():
-        rec = {"mu": float(r["mu"])}
+        rec = {"mu": float(r["mu"]),
+               "n_realisations": int(_num(r, "n_realisations"))
+               if np.isfinite(_num(r, "n_realisations")) else 1}
         for name, ours, ref, dcol, kind in COLUMNS:
             o, p = _num(r, ours), _num(r, ref)
             rec[f"{name} ours"] = o
+            # seed-to-seed standard deviation (NaN for one realisation)
+            rec[f"{name} sd"] = _num(r, f"{ours}_sd")
             if ref is None:
                 continue
             rec[f"{name} paper"] = p
@@ -77,9 +81,12 @@ def markdown(tab: pd.DataFrame, config: Mapping | None = None) -> str:
     preset = D.cfg(config, "preset", default="?")
     rate = D.cfg(config, "loading", "strain_rate")
     p_z = D.cfg(config, "loading", "p_z", default=0.022)
+    k = int(tab["n_realisations"].max()) if "n_realisations" in tab and len(tab) else 1
     lines = [
         f"# Table 1: DEM response at jamming and at p_z = {p_z:g} (preset: {preset})",
         "",
+        *([f"Ours: mean ± seed-to-seed standard deviation over {k} realisations.", ""]
+          if k > 1 else []),
         "Ours vs Taghizadeh et al. (2024), Table 1. 'diff' = ours - paper; for E_k/E_p the "
         "paper column is compared with ours rescaled to the paper's loading rate, "
         "x (1e-7 / rate)^2"
@@ -101,6 +108,9 @@ def markdown(tab: pd.DataFrame, config: Mapping | None = None) -> str:
         cells = [_mu_text(float(r["mu"]))]
         for name, _o, ref, _d, kind in COLUMNS:
             ours = _fmt(float(r.get(f"{name} ours", math.nan)), kind)
+            sd = float(r.get(f"{name} sd", math.nan))
+            if np.isfinite(sd):
+                ours += f" ± {_fmt(sd, kind)}"
             if ref is None:
                 cells.append(ours)
                 continue

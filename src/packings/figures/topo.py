@@ -160,7 +160,9 @@ def _tp_rows(df: pd.DataFrame, net: str, dim: int) -> pd.DataFrame:
     if len(df) == 0 or not {"network", "dim", "phi"} <= set(df.columns):
         return df.iloc[0:0]
     g = df[(df["network"] == net) & (df["dim"].astype(int) == dim)]
-    return g.sort_values("frame") if "frame" in g else g
+    if "frame" not in g:
+        return g
+    return g.sort_values(["seed", "frame"] if "seed" in g else "frame", kind="stable")
 
 
 def _tp_figure(load_measures, outputs, dim: int):
@@ -176,7 +178,7 @@ def _tp_figure(load_measures, outputs, dim: int):
     for ax, net, tag in zip(axes[0], ("normal", "tangential"), ("n", "t"), strict=True):
         per_particle = True
         for mu, df in tables.items():
-            g = _tp_rows(df, net, dim)
+            g = D.gaps(_tp_rows(df, net, dim))
             y, pp = tp_values(g, forces)
             if y is None or len(g) == 0:
                 continue
@@ -195,6 +197,7 @@ def _tp_figure(load_measures, outputs, dim: int):
             S.soft_note(ax, r"$\mu = 0$: no tangential network")
     if filled and not forces:
         S.soft_note(axes[0, 1], FORCE_SCALE_MISSING)
+    S.realisations_note(axes[0, 1], tables)
     # the mu of (a) after any seen only in (b)
     S.legend(axes[0, 1], outside="right",
              extra=list(zip(*axes[0, 0].get_legend_handles_labels(), strict=True)))
@@ -220,8 +223,8 @@ def _w2_rows(df: pd.DataFrame, net: str, dim: int) -> pd.DataFrame:
         return df.iloc[0:0]
     g = df[(df["network"] == net) & (df["dim"].astype(int) == dim)]
     if "frame_b" in g:
-        g = g.sort_values("frame_b")
-    return g
+        g = g.sort_values(["seed", "frame_b"] if "seed" in g else "frame_b", kind="stable")
+    return D.gaps(g)
 
 
 def fig08(zoom_distances: Sequence[str], outputs: Sequence[str],
@@ -251,6 +254,7 @@ def fig08(zoom_distances: Sequence[str], outputs: Sequence[str],
                 S.soft_note(ax, r"$\mu = 0$: no tangential network")
     if dropped:
         S.soft_note(axes[0, 0], D.dropped_text(dropped))
+    S.realisations_note(axes[0, 0], tables)
     S.legend(axes[0, 0], loc="best", fontsize=7.5, ncol=2)
     S.panel_letters(axes)
     S.save(fig, outputs)
@@ -286,9 +290,10 @@ def fig09(zoom_distances: Sequence[str], zoom_series: Sequence[str], outputs: Se
                 ax.plot(D.col(g, "p"), D.col(g, "w2"), color=W2_COLOUR, ls=ls, lw=1.0)
         ms = D.pick_mu(series, want)
         if ms is not None and len(series[ms]):
-            e = D.ratio(series[ms], "ek", "ep", direct="ek_ep")
-            if e is not None and D.col(series[ms], "p") is not None:
-                ax2.plot(D.col(series[ms], "p"), D.positive(e), color=EK_COLOUR, ls=ls,
+            sm = D.gaps(series[ms])
+            e = D.ratio(sm, "ek", "ep", direct="ek_ep")
+            if e is not None and D.col(sm, "p") is not None:
+                ax2.plot(D.col(sm, "p"), D.positive(e), color=EK_COLOUR, ls=ls,
                          lw=0.9, alpha=0.85)
         if mu is not None or ms is not None:
             handles.append(Line2D([], [], color="0.2", ls=ls))
@@ -302,6 +307,9 @@ def fig09(zoom_distances: Sequence[str], zoom_series: Sequence[str], outputs: Se
     if dropped + dropped_s:
         handles.append(Line2D([], [], ls="none"))
         labels.append(D.dropped_text(dropped + dropped_s))
+    if D.n_realisations(series) > 1:
+        handles.append(Line2D([], [], ls="none"))
+        labels.append(f"{D.n_realisations(series)} realisations, one line each")
     if handles:
         ax.legend(handles, labels, loc="upper left")
     if not ax.lines and not ax2.lines:

@@ -15,6 +15,16 @@ properties:
     minimum: 0
     default: 2024
     description: seed of the random initial placement (the whole run is repeatable from it)
+  seeds:
+    type: [array, "null"]
+    items: {type: integer, minimum: 0}
+    minItems: 1
+    uniqueItems: true
+    default: null
+    description: >-
+      independent realisations: one initial packing and every run after it per seed, under
+      results/<preset>/seed<S>/, combined in results/<preset>/{analysis,tables,figures,claims};
+      replaces `seed` when given (`--config 'seeds=[1,2,3]'`)
   threads:
     type: integer
     minimum: 1
@@ -31,18 +41,6 @@ properties:
     exclusiveMinimum: 0
     default: 30.0
     description: wall seconds of each measurement of the pilot (`snakemake pilot`)
-  pilot_budget_s:
-    type: number
-    exclusiveMinimum: 0
-    default: 30.0
-    description: wall seconds of each measurement of the pilot (`snakemake pilot`)
-  max_job_minutes:
-    type: [number, "null"]
-    exclusiveMinimum: 0
-    default: null
-    description: >-
-      the site's wall-time limit of one job (minutes); no rule asks for more, and a DEM rule
-      that needs longer runs as several jobs in turn, each continuing from the last checkpoint
   max_job_minutes:
     type: [number, "null"]
     exclusiveMinimum: 0
@@ -170,6 +168,7 @@ properties:
         description: further zoom rates for mu = 0.1 (Fig. 6)
       frames_every_strain: {type: number, exclusiveMinimum: 0, maximum: 0.01, default: 2.0e-5, description: "strain between zoom frames, the same for every mu and rate so that distances between consecutive frames compare at equal strain steps (2e-5: 155-220 frames over the default window)"}
       series_per_frame: {type: integer, minimum: 1, maximum: 10000, default: 10}
+      run_in_strain: {type: number, minimum: 0, maximum: 0.05, default: 0.0, description: "strain at the zoom rate before the window opens, from the loading branch up to p_z (not recorded): the window then starts in the zoom rate's own steady state, not in the relaxation from the loading rate; 0: the window starts at the loading's p_z frame"}
   events:
     type: object
     additionalProperties: false

@@ -136,6 +136,7 @@ properties:
       required: [strain_rate, until]
       properties:
         strain_rate: {type: number, minimum: -0.1, maximum: 0.1}
+        record: {type: boolean, default: true, description: "false: the stage writes no series rows and no frames (a run-in before the recorded part of a run); the next recorded stage starts with a row and a frame of the state it starts from"}
         end_on_frame: {type: boolean, default: false, description: "after the stop, go on at this rate to the next frame of output.frames_every, so that the last frame interval equals the others"}
         until:
           type: object

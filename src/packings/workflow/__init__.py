@@ -14,6 +14,23 @@ def label(value: float) -> str:
     return f"{float(value):g}"
 
 
+def seeds(config: dict) -> list[int]:
+    """The realisations of a preset: `seeds` (on the command line it overrides a preset's
+    `seed`), else the one `seed`."""
+    listed = config.get("seeds")
+    if listed:
+        return [int(s) for s in listed]
+    return [int(config["seed"])]
+
+
+def realisation(config: dict, seed: int | str) -> dict:
+    """The preset of one realisation: `seed` set, `seeds` dropped (a realisation's rules do not
+    depend on which other seeds run)."""
+    out = {k: v for k, v in config.items() if k != "seeds"}
+    out["seed"] = int(seed)
+    return out
+
+
 def mu_labels(config: dict) -> list[str]:
     return [label(m) for m in config["mu"]]
 
@@ -85,22 +102,57 @@ def pz_frame(load_run: str | Path) -> int:
     return int(hits[0])
 
 
+def run_in_start(config: dict, load_run: str | Path) -> tuple[int, float]:
+    """(loading frame, strain still at the loading rate) where the run-in of a zoom starts:
+    the last loading frame at least `zoom.run_in_strain` before the p_z frame, and the strain
+    from it to exactly that distance before p_z."""
+    from packings.io import frame_index
+
+    run_in = float(config["zoom"].get("run_in_strain", 0.0))
+    frames = frame_index(load_run)
+    k_pz = pz_frame(load_run)
+    start = float(frames["strain"].iloc[k_pz]) - run_in
+    before = frames.index[(frames.index <= k_pz) & (frames["strain"] <= start)].tolist()
+    if not before:
+        first = float(frames["strain"].iloc[0])
+        raise ValueError(
+            f"zoom.run_in_strain = {run_in:g} reaches before the first frame of {load_run} "
+            f"(p_z is at strain {float(frames['strain'].iloc[k_pz]) - first:.4g} from it): "
+            "allowed 0 <= run_in_strain < that")
+    k = int(before[-1])
+    return k, max(start - float(frames["strain"].iloc[k]), 0.0)
+
+
 def zoom_scene(config: dict, mu: float, rate: float, load_run: str | Path,
                restart_as: str | Path | None = None) -> dict:
-    """Slow compression from the exact p_z state to p_z + dp with frames on one strain grid for
-    every mu and rate; the run ends on the first frame of the grid past p_z + dp, so its last
-    interval is a full one.
+    """Slow compression to p_z + dp with frames on one strain grid for every mu and rate; the
+    run ends on the first frame of the grid past p_z + dp, so its last interval is a full one.
+
+    The window starts at the exact p_z state of a compression at the zoom rate: a run-in
+    (`zoom.run_in_strain` of strain at the zoom rate up to p_z, recorded only at its end) from
+    the loading branch, so that the hand-over from the loading rate is not in the window. With
+    run_in_strain = 0 the window starts at the loading's own p_z frame.
 
     `restart_as`: how the scene names `load_run` (e.g. relative to the scene file)."""
     restart_as = load_run if restart_as is None else restart_as
     zoom = config["zoom"]
     p_z = float(config["loading"]["p_z"])
     frame_strain = float(zoom["frames_every_strain"])
+    window = {"strain_rate": float(rate), "until": {"pressure": p_z + float(zoom["dp"])},
+              "end_on_frame": True}
+    if float(zoom.get("run_in_strain", 0.0)) > 0.0:
+        frame, at_loading_rate = run_in_start(config, load_run)
+        run_in = [{"strain_rate": float(rate), "until": {"pressure": p_z}, "record": False}]
+        if at_loading_rate > 0.0:
+            run_in.insert(0, {"strain_rate": float(config["loading"]["strain_rate"]),
+                              "until": {"strain": at_loading_rate}, "record": False})
+        protocol = [*run_in, window]
+    else:
+        frame, protocol = pz_frame(load_run), [window]
     return {
-        "initial": {"restart": str(restart_as), "frame": pz_frame(load_run)},
+        "initial": {"restart": str(restart_as), "frame": frame},
         **_physics(config, mu),
-        "protocol": [{"strain_rate": float(rate), "until": {"pressure": p_z + float(zoom["dp"])},
-                      "end_on_frame": True}],
+        "protocol": protocol,
         "output": {"series_every": {"strain": frame_strain / int(zoom["series_per_frame"])},
                    "frames_every": {"strain": frame_strain},
                    "checkpoint_every_s": float(config["checkpoint_every_s"])},
@@ -123,8 +175,8 @@ def rate_order(rates: list[str]) -> list[str]:
     return sorted(rates, key=lambda r: -float(r))
 
 
-__all__ = ["label", "mu_labels", "initial_scene", "loading_scene", "zoom_scene", "zoom_runs",
-           "pz_frame", "rate_order"]
+__all__ = ["label", "seeds", "realisation", "realisation_dir", "mu_labels", "initial_scene",
+           "loading_scene", "zoom_scene", "zoom_runs", "pz_frame", "run_in_start", "rate_order"]
 
 
 def sim_mem_mb(n_particles: int) -> int:
@@ -132,21 +184,28 @@ def sim_mem_mb(n_particles: int) -> int:
     return int(max(1000, 2 * n_particles))
 
 
+def realisation_dir(results: str | Path, seed: int | str) -> str:
+    """The folder of one realisation's runs, topology, tables, logs: results/<preset>/seed<S>."""
+    return f"{results}/seed{int(seed)}"
+
+
 def figure_inputs(config: dict, results: str) -> dict[str, dict[str, list[str]]]:
-    """Input files of every figure rule, keyed by artefact name then by input kind."""
+    """Input files of every figure rule, keyed by artefact name then by input kind: the
+    per-run tables of every realisation (seed-major), the ensemble's window averages."""
     mus = mu_labels(config)
     zoom_rate = label(config["zoom"]["strain_rate"])
     runs = zoom_runs(config)
+    dirs = [realisation_dir(results, s) for s in seeds(config)]
 
     def pick(values):
         return [m for m in mus if any(math.isclose(float(m), float(x)) for x in values)]
 
     def load(values, what="series"):
-        return [f"{results}/analysis/load_mu{m}_{what}.csv" for m in pick(values)]
+        return [f"{d}/analysis/load_mu{m}_{what}.csv" for d in dirs for m in pick(values)]
 
     def zoom(values, rates=(zoom_rate,), what="series"):
-        return [f"{results}/analysis/zoom_mu{m}_rate{r}_{what}.csv"
-                for m in pick(values) for r in rates if (m, r) in runs]
+        return [f"{d}/analysis/zoom_mu{m}_rate{r}_{what}.csv"
+                for d in dirs for m in pick(values) for r in rates if (m, r) in runs]
 
     all_mu = [float(m) for m in mus]
     has01 = bool(pick([0.1]))
@@ -158,7 +217,8 @@ def figure_inputs(config: dict, results: str) -> dict[str, dict[str, list[str]]]
         "fig03": {"load_measures": load(all_mu, "measures")},
         "fig04": {"zoom_series": zoom(all_mu), "zoom_events": zoom(all_mu, what="events")},
         "fig05": {"zoom_frames": zoom([0.1], what="frames"), "zoom_series": zoom([0.1]),
-                  "event_particles": [f"{results}/analysis/event_particles.csv"] if has01 else []},
+                  "event_particles": [f"{dirs[0]}/analysis/event_particles.csv"]
+                  if has01 else []},
         "fig06": {"zoom_series": zoom([0.1], rates=rates01)},
         "fig07": {"zoom_series": zoom([1e-4, 0.1, 1.0]),
                   "zoom_frames": zoom([1e-4, 0.1, 1.0], what="frames")},
@@ -186,7 +246,10 @@ _RULE_KEYS = {
 }
 
 
-def rule_config(config: dict, kind: str) -> dict:
+def rule_config(config: dict, kind: str, seed: int | str | None = None) -> dict:
     """The part of the preset a rule depends on: passed as its `params`, so that changing an
-    unrelated key (a figure setting, the accuracy study) never reruns a simulation."""
+    unrelated key (a figure setting, the accuracy study, another seed) never reruns a
+    simulation. `seed`: the realisation of a per-seed rule."""
+    if seed is not None:
+        config = realisation(config, seed)
     return {k: config[k] for k in _RULE_KEYS[kind] if k in config}

@@ -59,11 +59,12 @@ def _topology_seconds(kind: str, mu: float, frames: int, n: int) -> float:
 @dataclass
 class RuleCost:
     rule: str
-    wildcards: str
+    wildcards: str  # mu (and rate) of the job; the same for every realisation
     steps: int
     particle_steps: float
     frames: int
     seconds: float
+    seed: int | None = None  # the realisation
 
     @property
     def minutes(self) -> float:
@@ -88,10 +89,13 @@ def _sim_seconds(n, steps, frictional, threads, frames, rows, kind="load"):
 
 
 def rule_costs(config: dict, use_pilot: bool = True) -> list[RuleCost]:
-    """Predicted cost of every simulation and topology rule of a validated preset: from the
-    preset's pilot (`packings.workflow.pilot`) where one ran on hardware like this machine's
-    (DEM rules), else from the reference constants above."""
-    costs = _model_costs(config)
+    """Predicted cost of every simulation and topology rule of a validated preset, for every
+    realisation (seed): from the preset's pilot (`packings.workflow.pilot`) where one ran on
+    hardware like this machine's (DEM rules), else from the reference constants above."""
+    from dataclasses import replace
+
+    one = _model_costs(config)
+    costs = [replace(c, seed=seed) for seed in wf.seeds(config) for c in one]
     pilot = _pilot(config) if use_pilot else None
     if pilot is None:
         return costs
@@ -243,13 +247,17 @@ def job_retries(config: dict, rule: str, in_cluster_job: bool = False) -> int | 
 
 def format_estimate(config: dict, cores: int = 2) -> str:
     costs = rule_costs(config)
+    seeds = wf.seeds(config)
     lines = [f"preset {config['preset']}: N = {config['particles']['count']}, "
-             f"dt = {time_step(config):.4g}, threads per rule = {config['threads']}",
+             f"dt = {time_step(config):.4g}, threads per rule = {config['threads']}, "
+             f"{len(seeds)} realisation(s) (seeds {', '.join(map(str, seeds))})",
              f"DEM costs from {cost_source(config)}",
-             f"{'rule':<15}{'wildcards':<26}{'steps':>12}{'particle-steps':>16}{'frames':>8}"
+             f"{'rule':<15}{'wildcards':<34}{'steps':>12}{'particle-steps':>16}{'frames':>8}"
              f"{'predicted':>12}"]
     for c in costs:
-        lines.append(f"{c.rule:<15}{c.wildcards:<26}{c.steps:>12d}{c.particle_steps:>16.3g}"
+        wc = ", ".join(x for x in (f"seed={c.seed}" if c.seed is not None else "", c.wildcards)
+                       if x)
+        lines.append(f"{c.rule:<15}{wc:<34}{c.steps:>12d}{c.particle_steps:>16.3g}"
                      f"{c.frames:>8d}{human_duration(c.seconds):>12}")
     total = sum(c.seconds for c in costs)
     threads = int(config["threads"])
@@ -260,19 +268,21 @@ def format_estimate(config: dict, cores: int = 2) -> str:
 
 
 def _makespan(costs: list[RuleCost], cores: int) -> float:
-    """Greedy list schedule of the chains initial -> load[mu] -> zoom[mu, *] on `cores`."""
-    first = sum(c.seconds for c in costs if c.rule == "initial")
-    chains: dict[str, float] = {}
+    """Greedy list schedule on `cores` of the chains initial[seed] -> load[seed, mu] ->
+    zoom[seed, mu, *] (each realisation's initial run goes first, before its mu chains)."""
+    firsts: dict = {}
+    chains: dict[tuple, float] = {}
     for c in costs:
         if c.rule == "initial":
+            firsts[c.seed] = firsts.get(c.seed, 0.0) + c.seconds
             continue
-        mu = c.wildcards.split(",")[0]
-        chains[mu] = chains.get(mu, 0.0) + c.seconds
+        key = (c.seed, c.wildcards.split(",")[0])
+        chains[key] = chains.get(key, 0.0) + c.seconds
     loads = [0.0] * max(1, cores)
-    for length in sorted(chains.values(), reverse=True):
+    for length in [*firsts.values(), *sorted(chains.values(), reverse=True)]:
         k = loads.index(min(loads))
         loads[k] += length
-    return first + max(loads)
+    return max(loads)
 
 
 def human_duration(seconds: float) -> str:

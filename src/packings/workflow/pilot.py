@@ -191,7 +191,8 @@ def predictions(config: dict, pilot: dict) -> pd.DataFrame:
 
     row("initial", ["initial"], meas["initial"]["seconds"] / 3600.0)
     chains: dict[str, float] = {}
-    for c in cost.rule_costs(config, use_pilot=False):
+    # one realisation's rules (each seed's are the same)
+    for c in cost.rule_costs(wf.realisation(config, wf.seeds(config)[0]), use_pilot=False):
         if c.rule == "load":
             mu = float(c.wildcards.split("=")[1])
             name = _class_of(mu)

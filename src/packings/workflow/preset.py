@@ -36,3 +36,12 @@ def load_preset(configfile: str | Path | None = None, base: str | Path | None = 
     if configfile:
         config = merge_configfile(config, load_yaml(configfile, "--configfile") or {})
     return validate(config, preset_schema(), what=str(configfile or base))
+
+
+def normalise_command_line(config: dict) -> None:
+    """Snakemake reads `--config 'seeds=[1,2,3]'` as a list of strings: integer text back to
+    integers (anything else is left for the schema to name)."""
+    seeds = config.get("seeds")
+    if isinstance(seeds, list):
+        config["seeds"] = [int(s) if isinstance(s, str) and s.strip().isdigit() else s
+                           for s in seeds]

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+import packings.workflow as wf
 from packings.workflow import accuracy as acc
 from packings.workflow import cost
 
@@ -81,7 +82,7 @@ def cost_model_table(config: dict, benchmarks: str | Path) -> pd.DataFrame:
     """Predicted CPU seconds of each DEM rule next to the measured wall and CPU seconds
     (Snakemake benchmark files), with their ratio."""
     rows = []
-    for c in cost.rule_costs(config):
+    for c in cost.rule_costs(wf.realisation(config, config.get("seed", 0))):  # one seed's rules
         if c.rule not in ("initial", "load", "zoom"):
             continue
         name = c.rule
