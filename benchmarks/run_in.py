@@ -44,7 +44,8 @@ def main() -> None:
     rate = float(config["zoom"]["strain_rate"])
     rows = []
     for mu in args.mu or config["mu"]:
-        load = Path(wf.realisation_dir(args.results, seed)) / "sim" / f"load_mu{wf.label(mu)}.h5"
+        load = (Path(wf.realisation_dir(args.results, seed)) / "sim"
+                / f"load_mu{wf.label(mu)}.h5").resolve()
         for run_in in args.run_in:
             cfg = {**config, "zoom": {**config["zoom"], "run_in_strain": float(run_in)}}
             name = f"zoom_mu{wf.label(mu)}_runin{wf.label(run_in)}_dp{wf.label(cfg['zoom']['dp'])}"

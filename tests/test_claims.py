@@ -16,6 +16,7 @@ from docutils.core import publish_parts
 
 from packings.analysis import claims as C
 from packings.analysis.tables import reference_table1
+from packings.workflow.notes import cost_notes
 from packings.workflow.preset import load_preset
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -316,7 +317,7 @@ def synthetic(tmp_path_factory, config):
 
 @pytest.fixture(scope="module")
 def table(synthetic, config):
-    return C.claims_table(C.load_inputs(config, synthetic, C.cost_notes(config)))
+    return C.claims_table(C.load_inputs(config, synthetic, cost_notes(config)))
 
 
 def test_input_paths_name_every_table_the_analysis_rules_write(config, synthetic):
@@ -346,7 +347,7 @@ def test_claims_cover_the_figures_the_issue_names():
 
 def test_a_fast_run_fails_or_leaves_the_rate_claims_unresolved_with_a_cost(synthetic, config,
                                                                             tmp_path):
-    data = C.load_inputs(config, synthetic, C.cost_notes(config))
+    data = C.load_inputs(config, synthetic, cost_notes(config))
     data.zoom = {k: v for k, v in data.zoom.items() if k[1] == data.zoom_rate}
     t = C.claims_table(data).set_index("id")
     assert t.loc["F6a", "verdict"] == C.UNRESOLVED
@@ -380,7 +381,7 @@ def test_absent_columns_and_files_never_crash(config, synthetic, tmp_path):
 
 
 def test_cost_notes_quote_the_cost_model(config):
-    notes = C.cost_notes(config, load_preset(ROOT / "workflow/presets/paper.yaml",
+    notes = cost_notes(config, load_preset(ROOT / "workflow/presets/paper.yaml",
                                              base=ROOT / "config.yaml"))
     assert {"zoom_rate", "slow_rates", "loading_rate", "size"} <= set(notes)
     assert "predicted" in notes["zoom_rate"] and "1e-08" in notes["zoom_rate"]

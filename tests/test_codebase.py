@@ -28,3 +28,25 @@ def test_no_development_round_labels_or_dated_history():
             for m in label.finditer(p.read_text(errors="replace"))]
     assert not hits, hits
     assert (ROOT / "README.md").stat().st_size <= 20_000
+
+
+def test_lower_layers_never_import_the_workflow_figures_or_cli():
+    """io, dem, topology and analysis are the layers below: none of their modules imports
+    packings.workflow, packings.figures or packings.cli (at the top or inside a function)."""
+    import ast
+
+    src = ROOT / "src/packings"
+    lower = [src / "io.py", src / "lock.py", src / "config.py", src / "export.py",
+             *(src / "dem").glob("*.py"), *(src / "topology").glob("*.py"),
+             *(src / "analysis").glob("*.py")]
+    upper = ("packings.workflow", "packings.figures", "packings.cli", "packings.commands")
+    bad = []
+    for path in lower:
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = []
+            if isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+            elif isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            bad += [f"{path.relative_to(src)}: {n}" for n in names if n.startswith(upper)]
+    assert not bad, bad

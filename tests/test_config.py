@@ -16,6 +16,7 @@ PRESETS = [
     ROOT / "config.yaml",
     ROOT / "workflow/presets/smoke.yaml",
     ROOT / "workflow/presets/paper.yaml",
+    ROOT / "workflow/presets/ensemble.yaml",
 ]
 
 

@@ -81,8 +81,13 @@ def test_estimates_cover_every_realisation():
     # two cores: three realisations' chains take longer than one's, less than three times
     span1, span3 = cost._makespan(one, 2), cost._makespan(three, 2)
     assert span1 < span3 < 3 * span1 + 1e-9
+    # on a cluster the realisations run side by side: no longer than one realisation
+    assert math.isclose(cost.longest_chain(three), cost.longest_chain(one))
+    assert cost.longest_chain(one) < span1
     text = cost.format_estimate({**cfg, "seeds": [1, 2, 3]})
     assert "3 realisation(s)" in text and "seed=3, mu=" in text
+    assert f"on a cluster (every realisation's mu chains side by side): ~" \
+           f"{cost.human_duration(cost.longest_chain(three))}" in text
 
 
 def test_table1_over_realisations_is_mean_and_seed_sd():

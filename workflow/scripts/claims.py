@@ -4,12 +4,13 @@ import sys
 from pathlib import Path
 
 from packings.analysis import claims
+from packings.workflow.notes import cost_notes, paper_preset
 
 sm = snakemake  # noqa: F821
 with open(sm.log[0], "w") as log:
     sys.stderr = log
     config = dict(sm.params.config)
-    notes = claims.cost_notes(config, claims.paper_preset(sm.params.paper_preset))
+    notes = cost_notes(config, paper_preset(sm.params.paper_preset))
     results = Path(sm.output.csv).parent.parent  # results/<preset>/claims/claims.csv
     table = claims.claims_table(claims.load_inputs(config, str(results), notes))
     table.to_csv(sm.output.csv, index=False)

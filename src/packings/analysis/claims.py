@@ -21,7 +21,6 @@ enters.
 
 from __future__ import annotations
 
-import copy
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -29,8 +28,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-
-from packings.workflow.cost import human_duration
 
 HOLDS, FAILS, UNRESOLVED = "holds", "fails", "not resolved here"
 VERDICTS = (HOLDS, FAILS, UNRESOLVED)
@@ -1643,74 +1640,3 @@ def caption_rst(df: pd.DataFrame, figure: str) -> str:
 # ---------------------------------------------------------------------------------------------
 # what the paper's rate and size would cost (packings estimate)
 # ---------------------------------------------------------------------------------------------
-
-def _predicted(config: Mapping, rule: str, **over) -> float:
-    from packings.workflow import cost
-
-    v = copy.deepcopy(dict(config))
-    for key, value in over.items():
-        if isinstance(value, dict):
-            v[key] = {**v.get(key, {}), **value}
-        else:
-            v[key] = value
-    return float(sum(c.seconds for c in cost.rule_costs(v) if c.rule == rule))
-
-
-def cost_notes(config: Mapping, paper: Mapping | None = None) -> dict[str, str]:
-    """Sentences naming what the paper had that this run lacks and the cost model's time for
-    it with this run's N (keys: zoom_rate, slow_rates, loading_rate, size, frames)."""
-    try:
-        n = int(config["particles"]["count"])
-        mus = [float(m) for m in config["mu"]]
-        zr, lr = float(config["zoom"]["strain_rate"]), float(config["loading"]["strain_rate"])
-        rates01 = [zr, *map(float, config["zoom"].get("extra_rates", []))]
-        fe = float(config["loading"]["frames_every_strain"])
-        notes = {}
-        if zr <= PAPER_ZOOM_RATE:
-            notes["zoom_rate"] = "This run compresses the window at the paper's rate."
-        else:
-            t = _predicted(config, "zoom", zoom={"strain_rate": PAPER_ZOOM_RATE,
-                                                 "extra_rates": []})
-            notes["zoom_rate"] = (f"The paper compresses the window at {PAPER_ZOOM_RATE:g}, "
-                                  f"this run at {zr:g} ({zr / PAPER_ZOOM_RATE:g}x faster); the "
-                                  f"{len(mus)} zoom runs at {PAPER_ZOOM_RATE:g} with N = {n} "
-                                  f"are predicted at {human_duration(t)} (packings estimate).")
-        slow = [_predicted(config, "zoom", mu=[0.1], zoom={"strain_rate": r, "extra_rates": []})
-                for r in PAPER_SLOW_RATES]
-        notes["slow_rates"] = (f"The paper's Fig. 6 reaches {min(PAPER_SLOW_RATES):g}, this "
-                               f"run's slowest mu = 0.1 rate is {min(rates01):g}; mu = 0.1 at "
-                               + " and ".join(f"{r:g}" for r in PAPER_SLOW_RATES)
-                               + f" with N = {n} is predicted at "
-                               + " and ".join(human_duration(t) for t in slow) + ".")
-        if lr <= PAPER_LOADING_RATE:
-            notes["loading_rate"] = "This run loads at the paper's rate."
-        else:
-            t = _predicted(config, "load", loading={"strain_rate": PAPER_LOADING_RATE})
-            notes["loading_rate"] = (f"The paper loads at {PAPER_LOADING_RATE:g}, this run at "
-                                     f"{lr:g}; the {len(mus)} loading branches at "
-                                     f"{PAPER_LOADING_RATE:g} with N = {n} are predicted at "
-                                     f"{human_duration(t)}.")
-        size = f"The paper has N = {PAPER_N}, this run N = {n}"
-        if paper is not None and n < PAPER_N:
-            from packings.workflow import cost
-
-            total = sum(c.seconds for c in cost.rule_costs(paper))
-            size += (f"; the paper preset (workflow/presets/paper.yaml) is predicted at "
-                     f"{human_duration(total)} in all")
-        notes["size"] = size + "." if n < PAPER_N else "This run has the paper's N."
-        notes["frames"] = (f"Loading frames are {fe:g} apart in strain (about {2.1 * fe:.2g} in "
-                           "phi); a value at fixed phi needs 4 frames within +-0.01.")
-    except (KeyError, TypeError, ValueError, ImportError):
-        return {}
-    return notes
-
-
-def paper_preset(path: str | Path) -> dict | None:
-    """The validated paper preset (as `packings estimate --configfile` reads it), or None."""
-    try:
-        from packings.workflow.preset import load_preset
-
-        return load_preset(path)
-    except (OSError, ValueError, KeyError, ImportError) as err:
-        del err
-        return None

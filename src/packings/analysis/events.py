@@ -312,11 +312,11 @@ __all__ = ["EventParams", "detect_events", "events_of_series", "event_summary", 
 
 def settling(series: pd.DataFrame, events: pd.DataFrame, factor: float = 2.0,
              smooth_rows: int = 11, at: float = 0.1) -> dict:
-    """How a window starts: `settled_fraction`, the share of the window's strain after which
-    E_k/E_p (running median of `smooth_rows` rows) stays within `factor` of the window's
-    base-line (either side) up to the first event; `ratio_at`: that smoothed ratio over the
-    base-line at the fraction `at` of the window; `transient_fraction`, the detector's start
-    transient as a share of the window's strain."""
+    """How a window starts: `settled_fraction`, the share of the window's strain before
+    E_k/E_p (running median of `smooth_rows` rows) first comes within `factor` of the window's
+    base-line (either side); `ratio_at`: that smoothed ratio over the base-line at the fraction
+    `at` of the window; `transient_fraction`, the detector's start transient as a share of the
+    window's strain."""
     strain = series["strain"].to_numpy(float)
     ratio = series["ek_ep"].to_numpy(float)
     nan = {"settled_fraction": np.nan, "ratio_at": np.nan, "transient_fraction": np.nan}
@@ -326,18 +326,13 @@ def settling(series: pd.DataFrame, events: pd.DataFrame, factor: float = 2.0,
     if not (np.isfinite(base) and base > 0):
         return nan
     span = strain[-1] - strain[0]
-    ev = events[events["kind"] == "event"] if len(events) else events
-    stop = int(ev["start"].min()) if len(ev) else strain.size
-    logr = _log_ratio(ratio)
-    smooth = pd.Series(logr).rolling(smooth_rows, center=True, min_periods=1).median()
-    off = np.abs(smooth.to_numpy() - np.log10(base)) > np.log10(factor)
-    off[~np.isfinite(smooth.to_numpy())] = True
-    bad = np.flatnonzero(off[:stop])
-    settled = 0 if bad.size == 0 else min(int(bad[-1]) + 1, strain.size - 1)
-    k_at = int(np.searchsorted(strain, strain[0] + at * span))
-    k_at = min(k_at, strain.size - 1)
+    smooth = pd.Series(_log_ratio(ratio)).rolling(smooth_rows, center=True,
+                                                  min_periods=1).median().to_numpy()
+    near = np.flatnonzero(np.abs(smooth - np.log10(base)) <= np.log10(factor))
+    settled = int(near[0]) if near.size else strain.size - 1
+    k_at = min(int(np.searchsorted(strain, strain[0] + at * span)), strain.size - 1)
     tr = events[events["kind"] == "transient"] if len(events) else events
     return {"settled_fraction": float((strain[settled] - strain[0]) / span),
-            "ratio_at": float(10.0 ** smooth.iloc[k_at] / base),
+            "ratio_at": float(10.0 ** smooth[k_at] / base),
             "transient_fraction": float((tr["strain_end"].iloc[0] - strain[0]) / span)
             if len(tr) else 0.0}

@@ -264,6 +264,8 @@ def format_estimate(config: dict, cores: int = 2) -> str:
     slots = max(1, cores // threads)
     lines.append(f"sum over rules: {human_duration(total)}; on {cores} cores ({slots} rule(s) at a time, "
                  f"{threads} thread(s) each): ~{human_duration(_makespan(costs, slots))}")
+    lines.append(f"on a cluster (every realisation's mu chains side by side): "
+                 f"~{human_duration(longest_chain(costs))} (the longest chain)")
     return "\n".join(lines)
 
 
@@ -283,6 +285,21 @@ def _makespan(costs: list[RuleCost], cores: int) -> float:
         k = loads.index(min(loads))
         loads[k] += length
     return max(loads)
+
+
+def longest_chain(costs: list[RuleCost]) -> float:
+    """Seconds of the longest chain initial[seed] -> load[seed, mu] -> zoom[seed, mu, *]: the
+    wall time with every chain on its own node."""
+    firsts: dict = {}
+    chains: dict[tuple, float] = {}
+    for c in costs:
+        if c.rule == "initial":
+            firsts[c.seed] = firsts.get(c.seed, 0.0) + c.seconds
+        else:
+            key = (c.seed, c.wildcards.split(",")[0])
+            chains[key] = chains.get(key, 0.0) + c.seconds
+    return max((firsts.get(seed, 0.0) + length for (seed, _), length in chains.items()),
+               default=sum(firsts.values()))
 
 
 def human_duration(seconds: float) -> str:

@@ -1,0 +1,5 @@
+# Ensemble preset: the default preset's N, rates and window in five independent realisations,
+# enough to decide the event-count trend with mu and the undershoots (README: what one
+# realisation resolves and what five add). Every other key is the default's (config.yaml).
+preset: ensemble
+seeds: [2024, 7, 11, 13, 17]
