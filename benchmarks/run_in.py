@@ -2,9 +2,10 @@
 
 For every mu of a preset and every run-in length, the zoom window at the zoom rate from the
 preset's own loading branches (results/<preset>/seed<S>/sim/load_mu*.h5, made by the workflow),
-then: the share of the window's strain after which E_k/E_p stays within 2x its base-line up to
-the first event (`settled`), E_k/E_p over the base-line at 10 % of the window (`at_10pct`), the
-event detector's start transient (`transient`), events, and the wall time with the run-in's
+then: the share of the window's strain before E_k/E_p first comes within 2x of its base-line
+(`settled`), E_k/E_p over the base-line at 10 % of the window (`at_10pct`; NaN where an event
+is under way there), the event detector's start transient (`transient`), the drift of the quiet
+rows from the first half to the second (decades), events, and the wall time with the run-in's
 share. Runs are kept under --out (an interrupted study continues; rerunning reuses them).
 
     python benchmarks/run_in.py results/default --run-in 0 5e-4 1e-3 --dp 0.002
@@ -64,7 +65,8 @@ def main() -> None:
             s = settling(series, events)
             strain_window = float(series["strain"].iloc[-1] - series["strain"].iloc[0])
             row = {"mu": mu, "run_in_strain": run_in, "settled": s["settled_fraction"],
-                   "at_10pct": s["ratio_at"], "transient": s["transient_fraction"],
+                   "at_10pct": s["ratio_at"], "event_at_10pct": s["event_at"],
+                   "transient": s["transient_fraction"], "drift": s["drift"],
                    "events": int((events["kind"] == "event").sum()) if len(events) else 0,
                    "window_strain": strain_window, "wall_s": wall,
                    "run_in_share": run_in / (run_in + strain_window)}

@@ -98,6 +98,24 @@ def test_settling_finds_where_a_decay_reaches_its_base_line():
     s = settling(series, events)
     assert math.isclose(s["settled_fraction"], 30 * math.log(100) / 999, rel_tol=0.1)
     assert 3.5 < s["ratio_at"] < 6.0
+    assert -0.5 < s["drift"] < 0.0  # the decay's tail in the first half
     steady = series.assign(ek_ep=1e-9 * np.exp(0.05 * rng.standard_normal(k.size)))
     s = settling(steady, events_of_series(steady, EventParams()))
     assert s["settled_fraction"] == 0.0 and 0.8 < s["ratio_at"] < 1.25
+    assert abs(s["drift"]) < 0.02
+
+
+def test_the_cost_model_counts_the_run_in():
+    """A zoom rule's predicted steps include the run-in's strain at the zoom rate."""
+    from packings.workflow import cost
+
+    cfg = validate({}, SCHEMA)
+    without = {c.wildcards: c for c in cost.rule_costs(_with_run_in(cfg, 0.0), use_pilot=False)
+               if c.rule == "zoom"}
+    with_run_in = {c.wildcards: c for c in cost.rule_costs(_with_run_in(cfg, 1e-3),
+                                                           use_pilot=False) if c.rule == "zoom"}
+    dt = cost.time_step(cfg)
+    for key, c in without.items():
+        rate = float(key.split("rate=")[1])
+        assert with_run_in[key].steps - c.steps == pytest.approx(1e-3 / (rate * dt), abs=2)
+        assert with_run_in[key].frames == c.frames

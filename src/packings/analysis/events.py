@@ -315,11 +315,15 @@ def settling(series: pd.DataFrame, events: pd.DataFrame, factor: float = 2.0,
     """How a window starts: `settled_fraction`, the share of the window's strain before
     E_k/E_p (running median of `smooth_rows` rows) first comes within `factor` of the window's
     base-line (either side); `ratio_at`: that smoothed ratio over the base-line at the fraction
-    `at` of the window; `transient_fraction`, the detector's start transient as a share of the
-    window's strain."""
+    `at` of the window (NaN when an event is under way there: `event_at`);
+    `transient_fraction`, the detector's start transient as a share of the window's strain;
+    `drift`: decades from the median log10 E_k/E_p of the quiet rows in the window's first half
+    to that of its second half (a window in steady state drifts little; a decay from the
+    loading rate drifts by its decades)."""
     strain = series["strain"].to_numpy(float)
     ratio = series["ek_ep"].to_numpy(float)
-    nan = {"settled_fraction": np.nan, "ratio_at": np.nan, "transient_fraction": np.nan}
+    nan = {"settled_fraction": np.nan, "ratio_at": np.nan, "transient_fraction": np.nan,
+           "event_at": False, "drift": np.nan}
     if strain.size < 2 or not strain[-1] > strain[0]:
         return nan
     base = float(event_summary(series, events)["baseline_ek_ep"].iloc[0])
@@ -332,7 +336,18 @@ def settling(series: pd.DataFrame, events: pd.DataFrame, factor: float = 2.0,
     settled = int(near[0]) if near.size else strain.size - 1
     k_at = min(int(np.searchsorted(strain, strain[0] + at * span)), strain.size - 1)
     tr = events[events["kind"] == "transient"] if len(events) else events
+    ev = events[events["kind"] == "event"] if len(events) else events
+    event_at = bool(((ev["start"] <= k_at) & (k_at < ev["end"])).any()) if len(ev) else False
+    quiet = np.isfinite(smooth)
+    for _, e in ev.iterrows():
+        quiet[int(e["start"]):int(e["end"])] = False
+    logr = _log_ratio(ratio)
+    half = strain < strain[0] + 0.5 * span
+    first, second = logr[quiet & half], logr[quiet & ~half]
+    drift = float(np.nanmedian(second) - np.nanmedian(first)) \
+        if np.isfinite(first).any() and np.isfinite(second).any() else np.nan
     return {"settled_fraction": float((strain[settled] - strain[0]) / span),
-            "ratio_at": float(10.0 ** smooth[k_at] / base),
+            "ratio_at": np.nan if event_at else float(10.0 ** smooth[k_at] / base),
+            "event_at": event_at, "drift": drift,
             "transient_fraction": float((tr["strain_end"].iloc[0] - strain[0]) / span)
             if len(tr) else 0.0}

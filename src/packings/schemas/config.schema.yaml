@@ -168,7 +168,7 @@ properties:
         description: further zoom rates for mu = 0.1 (Fig. 6)
       frames_every_strain: {type: number, exclusiveMinimum: 0, maximum: 0.01, default: 2.0e-5, description: "strain between zoom frames, the same for every mu and rate so that distances between consecutive frames compare at equal strain steps (2e-5: 155-220 frames over the default window)"}
       series_per_frame: {type: integer, minimum: 1, maximum: 10000, default: 10}
-      run_in_strain: {type: number, minimum: 0, maximum: 0.05, default: 0.0, description: "strain at the zoom rate before the window opens, from the loading branch up to p_z (not recorded): the window then starts in the zoom rate's own steady state, not in the relaxation from the loading rate; 0: the window starts at the loading's p_z frame"}
+      run_in_strain: {type: number, minimum: 0, maximum: 0.05, default: 5.0e-4, description: "strain at the zoom rate before the window opens, from the loading branch up to p_z (not recorded): the window then starts in the zoom rate's own steady state, not in the relaxation from the loading rate; 0: the window starts at the loading's p_z frame. 5e-4 (10-14 % more zoom strain) is the shortest that puts E_k/E_p within 2x of its base-line by 10 % of the window for every mu > 0 (README, benchmarks/run_in.py)"}
   events:
     type: object
     additionalProperties: false

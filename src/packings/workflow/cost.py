@@ -165,7 +165,8 @@ def _model_costs(config: dict) -> list[RuleCost]:
         zoom_strain = float(zoom["dp"]) / dp_dstrain(float(mu))
         frames = int(zoom_strain / float(zoom["frames_every_strain"])) + 2
         rows = frames * int(zoom["series_per_frame"])
-        steps = int(zoom_strain / (float(rate) * dt))
+        # the run-in is compressed at the zoom rate too, unrecorded
+        steps = int((zoom_strain + float(zoom.get("run_in_strain", 0.0))) / (float(rate) * dt))
         wc = f"mu={mu}, rate={rate}"
         out.append(RuleCost("zoom", wc, steps, n * steps, frames,
                             _sim_seconds(n, steps, float(mu) > 0, threads, frames, rows,
