@@ -12,7 +12,17 @@ git ls-files -z | xargs -0 -I{} cp --parents {} "$work/"
 seeds="${SMOKE_SEEDS:-seeds=[1,2,3]}"
 target=results/smoke/analysis/table1.csv
 (cd "$work" && timeout 1200 snakemake "$target" --profile profiles/slurm --slurm-no-account \
-   --slurm-status-command squeue --configfile workflow/presets/smoke.yaml --config "$seeds")
+   --slurm-status-command squeue --configfile workflow/presets/smoke.yaml --config "$seeds") \
+  2>&1 | tee "$work/slurm.log"
+# the realisations' initial packings were all submitted before the first job finished
+python - "$work/slurm.log" <<'PY'
+import re, sys
+text = open(sys.argv[1]).read()
+first_done = text.find("(Rule: initial)")
+submitted = len(re.findall(r"^(?:local)?rule initial:", text[:first_done], re.M))
+assert first_done > 0 and submitted >= 2, f"{submitted} initial job(s) before the first finished"
+print(f"slurm: {submitted} realisations' initial jobs submitted side by side")
+PY
 test -s "$repo/$target" || snakemake "$target" --cores 2 --configfile workflow/presets/smoke.yaml \
   --config "$seeds"
 python - "$work/results/smoke" "$repo/results/smoke" <<'PY'
