@@ -36,7 +36,7 @@ def test_lower_layers_never_import_the_workflow_figures_or_cli():
     import ast
 
     src = ROOT / "src/packings"
-    lower = [src / "io.py", src / "lock.py", src / "config.py", src / "export.py",
+    lower = [src / "io.py", src / "lock.py", src / "config.py", src / "export.py", src / "layout.py",
              *(src / "dem").glob("*.py"), *(src / "topology").glob("*.py"),
              *(src / "analysis").glob("*.py")]
     upper = ("packings.workflow", "packings.figures", "packings.cli", "packings.commands")

@@ -23,11 +23,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from packings.layout import mu_labels, realisation_dir, seeds, zoom_runs
 
 HOLDS, FAILS, UNRESOLVED = "holds", "fails", "not resolved here"
 VERDICTS = (HOLDS, FAILS, UNRESOLVED)
@@ -557,33 +559,15 @@ class RunData:
         return sorted(r for (m, r) in self.zoom if math.isclose(m, mu))
 
 
-def _seeds(config: Mapping) -> list[int]:
-    listed = config.get("seeds")
-    return [int(s) for s in listed] if listed else [int(config.get("seed", 0))]
-
-
-def _mu_labels(config: Mapping) -> list[str]:
-    return [f"{float(m):g}" for m in config["mu"]]
-
-
-def _zoom_runs(config: Mapping) -> list[tuple[str, str]]:
-    base = f"{float(config['zoom']['strain_rate']):g}"
-    runs = [(m, base) for m in _mu_labels(config)]
-    if any(math.isclose(float(m), 0.1) for m in config["mu"]):
-        runs += [("0.1", f"{float(r):g}") for r in config["zoom"].get("extra_rates", [])
-                 if f"{float(r):g}" != base]
-    return runs
-
-
 def _seed_paths(config: Mapping, folder: str) -> dict[str, list[str]]:
     a = f"{folder}/analysis"
-    mus = _mu_labels(config)
+    mus = mu_labels(config)
     zr = f"{float(config['zoom']['strain_rate']):g}"
     out = {"load_series": [f"{a}/load_mu{m}_series.csv" for m in mus],
            "load_measures": [f"{a}/load_mu{m}_measures.csv" for m in mus]}
     for kind in ZOOM_KINDS:
         out[f"zoom_{kind}"] = [f"{a}/zoom_mu{m}_rate{r}_{_SUFFIX[kind]}.csv"
-                               for m, r in _zoom_runs(config)
+                               for m, r in zoom_runs(config)
                                if kind not in ("measures", "distances") or r == zr]
     has01 = any(math.isclose(float(m), 0.1) for m in config["mu"])
     out["event_particles"] = [f"{a}/event_particles.csv"] if has01 else []
@@ -597,8 +581,8 @@ def input_paths(config: Mapping, results: str | Path) -> dict[str, list[str]]:
     a = f"{results}/analysis"
     out = {"table1": [f"{a}/table1.csv"], "window": [f"{a}/window_averages.csv"],
            "event_counts": [f"{a}/event_counts.csv"]}
-    for seed in _seeds(config):
-        for kind, paths in _seed_paths(config, f"{results}/seed{seed}").items():
+    for seed in seeds(config):
+        for kind, paths in _seed_paths(config, realisation_dir(results, seed)).items():
             out.setdefault(kind, []).extend(paths)
     return out
 
@@ -613,12 +597,12 @@ def _read(path: str | Path) -> pd.DataFrame | None:
 
 def _load_realisation(config: Mapping, folder: str, data: RunData) -> RunData:
     a = f"{folder}/analysis"
-    for m in _mu_labels(config):
+    for m in mu_labels(config):
         for kind, store in (("series", data.load_series), ("measures", data.load_measures)):
             df = _read(f"{a}/load_mu{m}_{kind}.csv")
             if df is not None:
                 store[float(m)] = df
-    for m, r in _zoom_runs(config):
+    for m, r in zoom_runs(config):
         tables = {}
         for kind in ZOOM_KINDS:
             df = _read(f"{a}/zoom_mu{m}_rate{r}_{_SUFFIX[kind]}.csv")
@@ -635,16 +619,20 @@ def _load_realisation(config: Mapping, folder: str, data: RunData) -> RunData:
 def load_inputs(config: Mapping, results: str | Path, notes: Mapping | None = None) -> RunData:
     """Every table of :func:`input_paths` that exists and parses: the first realisation's
     per-run tables at the top, each realisation's in `per_seed`."""
-    seeds = _seeds(config)
+    listed = seeds(config)
     data = RunData(config=dict(config), notes=dict(notes or {}))
-    _load_realisation(config, f"{results}/seed{seeds[0]}", data)
+    _load_realisation(config, realisation_dir(results, listed[0]), data)
     data.table1 = _read(f"{results}/analysis/table1.csv")
     data.window = _read(f"{results}/analysis/window_averages.csv")
     data.event_counts = _read(f"{results}/analysis/event_counts.csv")
-    data.per_seed = {seeds[0]: data}
-    for seed in seeds[1:]:
-        data.per_seed[seed] = _load_realisation(
-            config, f"{results}/seed{seed}", RunData(config=dict(config)))
+    # the first realisation's tables also as a realisation of its own, whose reads (summed
+    # over every realisation) do not count as reading the first alone
+    per_seed = {listed[0]: replace(data, per_seed={}, touched=set())}
+    for seed in listed[1:]:
+        per_seed[seed] = _load_realisation(config, realisation_dir(results, seed),
+                                           RunData(config=dict(config)))
+    data.per_seed = per_seed
+    data.touched.clear()
     return data
 
 
@@ -993,10 +981,7 @@ def _realisations(d: RunData) -> list[RunData]:
 def _summed_counts(d: RunData, mu: float, rate: float | None = None) -> tuple[float, float]:
     """(events, undershoots) of the zoom run (mu, rate) summed over every realisation that
     has it; NaN where none has."""
-    before = set(d.touched)
     counts = [_counts(run.run(mu, rate)) for run in _realisations(d)]
-    if d.per_seed:  # every realisation read: the claim does not rest on the first alone
-        d.touched.intersection_update(before)
     counts = [c for c in counts if math.isfinite(c[0])]
     if not counts:
         return math.nan, math.nan
@@ -1005,10 +990,7 @@ def _summed_counts(d: RunData, mu: float, rate: float | None = None) -> tuple[fl
 
 def _counts_by_mu(d: RunData, rate: float | None = None):
     """(mu, events, undershoots) at a rate, summed over the realisations."""
-    before = set(d.touched)
     mus = sorted({mu for run in _realisations(d) for mu, _ in run.runs_at(rate)})
-    if d.per_seed:
-        d.touched.intersection_update(before)
     rows = [(mu, *_summed_counts(d, mu, rate)) for mu in mus]
     rows = [r for r in rows if math.isfinite(r[1])]
     if not rows:

@@ -8,31 +8,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-
-def label(value: float) -> str:
-    """Canonical wildcard text of a number: 0, 0.0001, 0.1, 1, 1e-06 ..."""
-    return f"{float(value):g}"
-
-
-def seeds(config: dict) -> list[int]:
-    """The realisations of a preset: `seeds` (on the command line it overrides a preset's
-    `seed`), else the one `seed`."""
-    listed = config.get("seeds")
-    if listed:
-        return [int(s) for s in listed]
-    return [int(config["seed"])]
-
-
-def realisation(config: dict, seed: int | str) -> dict:
-    """The preset of one realisation: `seed` set, `seeds` dropped (a realisation's rules do not
-    depend on which other seeds run)."""
-    out = {k: v for k, v in config.items() if k != "seeds"}
-    out["seed"] = int(seed)
-    return out
-
-
-def mu_labels(config: dict) -> list[str]:
-    return [label(m) for m in config["mu"]]
+from packings.layout import label, mu_labels, realisation, realisation_dir, seeds, zoom_runs
 
 
 def _physics(config: dict, mu: float) -> dict:
@@ -159,18 +135,6 @@ def zoom_scene(config: dict, mu: float, rate: float, load_run: str | Path,
     }
 
 
-def zoom_runs(config: dict) -> list[tuple[str, str]]:
-    """(mu, rate) labels of every zoom run: all mu at the zoom rate, mu = 0.1 also at the
-    extra rates (Fig. 6)."""
-    base = label(config["zoom"]["strain_rate"])
-    runs = [(m, base) for m in mu_labels(config)]
-    if any(math.isclose(float(m), 0.1) for m in config["mu"]):
-        for r in config["zoom"]["extra_rates"]:
-            if label(r) != base:
-                runs.append((label(0.1), label(r)))
-    return runs
-
-
 def rate_order(rates: list[str]) -> list[str]:
     return sorted(rates, key=lambda r: -float(r))
 
@@ -182,11 +146,6 @@ __all__ = ["label", "seeds", "realisation", "realisation_dir", "mu_labels", "ini
 def sim_mem_mb(n_particles: int) -> int:
     """Memory request of a DEM rule: ~2 kB per particle (state, pair arrays, HDF5 buffers)."""
     return int(max(1000, 2 * n_particles))
-
-
-def realisation_dir(results: str | Path, seed: int | str) -> str:
-    """The folder of one realisation's runs, topology, tables, logs: results/<preset>/seed<S>."""
-    return f"{results}/seed{int(seed)}"
 
 
 def figure_inputs(config: dict, results: str) -> dict[str, dict[str, list[str]]]:
