@@ -92,7 +92,10 @@ def test_a_second_writer_is_refused_at_once_and_touches_nothing(tmp_path, refere
         assert f"output {out} is being written by another run" in err
         assert f"pid {first.pid}" in err
         assert time.monotonic() - t0 < 30  # refused at once, not after a preparation
-    assert {p.name for p in tmp_path.iterdir()} <= before | {"x.h5"}
+    # the first run goes on meanwhile: its output and its checkpoints (written through a .tmp
+    # and kept with a .prev) may appear; nothing else may
+    its_own = {"x.h5", "x.h5.ckpt", "x.h5.ckpt.tmp", "x.h5.ckpt.prev"}
+    assert {p.name for p in tmp_path.iterdir()} <= before | its_own
     assert lock_path(out).read_text() == lock_text or not lock_path(out).exists()
     assert first.wait(timeout=300) == 0, first.stderr.read()
     assert not lock_path(out).exists()
