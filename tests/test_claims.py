@@ -83,7 +83,7 @@ CASES = {
                   dict(values=[0.05, 0.5, 0.055], factor=2)),
     "peaks_coincide": (dict(runs=[_events_run(True)]), dict(runs=[_events_run(False)])),
     "drops_during_events": (dict(runs=[_slide_run(True)]), dict(runs=[_slide_run(False)])),
-    "undershoots_by_mu": (dict(mu=MUS, n_undershoots=[0, 1, 2, 2, 3, 0, 0, 0],
+    "undershoots_by_mu": (dict(mu=MUS, n_undershoots=[0, 3, 2, 4, 3, 0, 0, 0],
                                n_events=[5, 5, 5, 5, 4, 2, 2, 1]),
                           dict(mu=MUS, n_undershoots=[2, 1, 2, 2, 3, 0, 0, 1],
                                n_events=[5, 5, 5, 5, 4, 2, 2, 1])),
@@ -91,7 +91,13 @@ CASES = {
                                        n_events=[2, 3, 3]),
                                   dict(rates=[1e-4, 1e-5, 1e-6], n_undershoots=[2, 1, 0],
                                        n_events=[2, 3, 3])),
+    "at_or_above_baseline": (dict(values=[7.7e-9, 3e-11], baselines=[1e-11, 6e-12], depth=10),
+                             dict(values=[7.7e-9, 3e-13], baselines=[1e-11, 6e-12],
+                                  depth=10)),
 }
+
+# criteria whose other outcome is that the paper contradicts itself, not that the run fails
+NOT_FAILS = {"at_or_above_baseline": C.PAPER_INCONSISTENT}
 
 
 def test_every_criterion_of_the_registry_has_cases():
@@ -107,7 +113,7 @@ def test_criterion_holds_on_its_case_and_fails_on_the_other(name):
     assert v.verdict == C.HOLDS, (name, v)
     assert v.value
     v = fn(**bad)
-    assert v.verdict == C.FAILS, (name, v)
+    assert v.verdict == NOT_FAILS.get(name, C.FAILS), (name, v)
     assert v.why
 
 
@@ -124,7 +130,76 @@ def test_trends_inside_the_spread_and_too_few_points_are_not_resolved():
     assert two.verdict == C.UNRESOLVED and "spread" in two.why
     assert C.ratio_at_least(3, 0, 2).verdict == C.HOLDS
     assert C.ratio_at_least(math.nan, 1, 2).verdict == C.UNRESOLVED
-    assert C.undershoots_by_mu(MUS, [0] * 8, [3] * 8).verdict == C.UNRESOLVED
+    # undershoots after none of 12 events where the paper has them after each: fails; after
+    # none of 2 events: too few to tell
+    assert C.undershoots_by_mu(MUS, [0] * 8, [3] * 8).verdict == C.FAILS
+    assert C.undershoots_by_mu(MUS, [0] * 8, [0, 1, 0, 0, 1, 0, 0, 0]).verdict == C.UNRESOLVED
+    assert C.undershoots_by_mu(MUS, [0] * 8, [0] * 8).verdict == C.UNRESOLVED
+
+
+def test_no_single_precise_point_decides_a_slope():
+    """Seven points on a rising line with a spread of 0.05 and one far-off point known 100x
+    better: a 1/sigma^2 fit would follow that point; the unweighted fit keeps the rise."""
+    mu = MU_POS
+    values = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, -1.0]
+    sigma = [0.05] * 6 + [0.0005]
+    assert C.rises_with_mu(mu[:6], values[:6], sigma[:6]).verdict == C.HOLDS
+    v = C.rises_with_mu(mu, values, sigma)
+    assert v.verdict != C.HOLDS  # the last step falls: not a rise, but not decided by it alone
+    slope, err, _ = C._fit(np.log10(mu), np.array(values), np.array(sigma))
+    weighted = np.polyfit(np.log10(mu), values, 1, w=1 / np.array(sigma))[0]
+    assert abs(slope - np.polyfit(np.log10(mu), values, 1)[0]) < 1e-12
+    assert weighted < slope  # the weighted fit is pulled down by the one precise point
+    assert err > 0
+
+
+def test_a_constant_with_errors_too_wide_is_not_resolved_and_many_values_do_not_fail_by_chance():
+    wide = C.constant_with_mu(MU_POS, [1.0, 1.3, 0.8, 1.1, 0.9, 1.2, 1.0], sigma=0.3)
+    assert wide.verdict == C.UNRESOLVED and "too wide" in wide.why
+    rng = np.random.default_rng(0)
+    verdicts = [C.constant_with_mu(MU_POS, 1 + 0.01 * rng.standard_normal(7), 0.01).verdict
+                for _ in range(400)]
+    false_fails = verdicts.count(C.FAILS) / len(verdicts)
+    assert false_fails < 0.03  # one chi-square test at p = 0.01, not 7 tests at 2 sigma
+
+
+def _bottleneck_run(points: int, ratio: float, n: int = 1000):
+    frames = pd.DataFrame({"frame": np.arange(20)})
+    dist = pd.DataFrame([{"frame_a": k, "frame_b": k + 1, "network": "normal", "dim": dim,
+                          "w2": 0.1, "bottleneck": 0.1 / ratio} for k in range(19)
+                         for dim in (0, 1)])
+    meas = pd.DataFrame([{"frame": f, "network": "normal", "dim": dim, "n_generators": points}
+                         for f in frames["frame"] for dim in (0, 1)])
+    d = C.RunData(config={"particles": {"count": n}, "zoom": {"strain_rate": 1e-6}})
+    d.zoom[(0.1, 1e-6)] = {"distances": dist, "measures": meas}
+    return d
+
+
+def test_the_bottleneck_claim_is_paper_inconsistent_where_the_definitions_bound_the_ratio():
+    """W2/bottleneck <= sqrt(2 (n_A + n_B)): diagrams of 150 points at N = 1000 allow at most
+    sqrt(4 x 150 x 4.1) = 50 at the paper's N, short of the paper's 100."""
+    v = C._f8_bottleneck(_bottleneck_run(150, 8.0))
+    assert v.verdict == C.PAPER_INCONSISTENT
+    assert "4096" in v.why and "cannot occur" in v.why
+    assert C._f8_bottleneck(_bottleneck_run(30000, 300.0)).verdict == C.HOLDS
+    assert C._f8_bottleneck(_bottleneck_run(30000, 5.0)).verdict == C.FAILS
+    broken = C._f8_bottleneck(_bottleneck_run(150, 40.0))  # above sqrt(600) = 24.5
+    assert broken.verdict == C.FAILS and "wrong" in broken.why
+
+
+def test_claims_say_how_to_reproduce_them(config, synthetic):
+    from packings.workflow.notes import claim_commands
+
+    commands = claim_commands(config)
+    assert commands["fig07"][0] == "snakemake --cores 2 fig07"
+    assert commands["table1"][0] == "snakemake --cores 2 table1"
+    assert commands["fig07"][1].startswith("~") and commands["fig01"][1] == "seconds"
+    t = C.claims_table(C.load_inputs(config, synthetic), commands=commands).set_index("id")
+    assert t.loc["F7a", "command"] == "snakemake --cores 2 fig07"
+    assert t.loc["T1a", "command"] == "snakemake --cores 2 table1"
+    assert (t["cost"].str.len() > 0).all()
+    paper = claim_commands({**config, "preset": "paper"}, "workflow/presets/paper.yaml")
+    assert paper["fig08"][0] == "snakemake --cores 2 --configfile workflow/presets/paper.yaml fig08"
 
 
 def test_mu_axis_puts_zero_a_decade_below_the_smallest_mu():
@@ -144,29 +219,50 @@ def _label(x):
     return f"{float(x):g}"
 
 
-def _p_of_phi(phi, phi_j, mu):
+# The synthetic run has two versions: with the paper's effects at the paper's magnitude
+# (`effect=True`: every claim must hold) and with every effect removed or reversed (the null:
+# no claim may hold). Noise levels are the default run's: window means with the batch-means
+# errors measured there (W2 about 15 %, counts and sizes 0.1-0.6 %).
+
+NULL_TABLE1 = {"phi_j": 0.62, "phi_pz": 0.665, "ek_ep_pz": 1e-10, "c_pz": 7.0}
+
+
+def _p_of_phi(phi, phi_j, mu, effect=True):
     above = 0.4 * np.clip(phi - phi_j, 0, None) ** 1.1
-    return np.where(phi > phi_j, above, 1e-5 * (1 + 5 * mu))
+    return np.where(phi > phi_j, above, 1e-5 * (1 + 5 * mu if effect else 1.0))
 
 
-def _write_loading(a: Path, rng, ref: pd.DataFrame):
+def _table1_rows(effect: bool) -> pd.DataFrame:
+    ref = reference_table1()
+    if effect:
+        return ref
+    null = ref.copy()
+    for col, value in NULL_TABLE1.items():
+        null[col] = value
+    return null
+
+
+def _write_loading(a: Path, rng, effect: bool):
+    ref = _table1_rows(effect)
     rows = []
     for _, r in ref.iterrows():
         mu, phi_j = float(r["mu"]), float(r["phi_j"])
         phi = np.linspace(0.5, 0.82, 800)
-        p = _p_of_phi(phi, phi_j, mu) * np.exp(0.01 * rng.standard_normal(phi.size))
+        p = _p_of_phi(phi, phi_j, mu, effect) * np.exp(0.01 * rng.standard_normal(phi.size))
         above = phi > phi_j
-        ek_ep = np.where(above, r["ek_ep_pz"], 10 / (1 + 100 * mu))
+        below = 10 / (1 + 100 * mu) if effect else 10.0
+        ek_ep = np.where(above, r["ek_ep_pz"], below)
         ek_ep = ek_ep * np.exp(0.05 * rng.standard_normal(phi.size))
         c = np.where(above, r["c_pz"] + 20 * (phi - phi_j - 0.056), 1.0)
         stage = (np.cumsum(p >= 0.022) > 0).astype(int)
         pd.DataFrame({"step": np.arange(phi.size), "phi": phi, "p": p, "p_contact": p,
                       "stage": stage, "c": c + 0.01 * rng.standard_normal(phi.size),
-                      "ek": ek_ep, "ep": 1.0, "ea": 1e-3, "ek_ep": ek_ep}).to_csv(
-            a / f"load_mu{_label(mu)}_series.csv", index=False)
+                      "ek": ek_ep, "ep": 1.0, "ea": 1.3e-6, "ek_ep": ek_ep,
+                      "ea_ep": 1.3e-6}).to_csv(a / f"load_mu{_label(mu)}_series.csv",
+                                               index=False)
         grid = np.arange(0.5, 0.8201, 0.002)
-        tp_n = 100 * _p_of_phi(grid, phi_j, mu)
-        tp_t = 100 * mu * _p_of_phi(grid, 0.55, 0.0)
+        tp_n = 100 * _p_of_phi(grid, phi_j, mu, effect)
+        tp_t = 100 * (mu if effect else 0.01) * _p_of_phi(grid, 0.55, 0.0)
         for k, f in enumerate(grid):
             for net, tp in (("normal", tp_n[k]), ("tangential", tp_t[k])):
                 for dim in (0, 1):
@@ -177,8 +273,10 @@ def _write_loading(a: Path, rng, ref: pd.DataFrame):
     for mu, g in measures.groupby("mu"):
         g.to_csv(a / f"load_mu{_label(mu)}_measures.csv", index=False)
     t1 = ref.copy()
-    t1["phi_pz"] = t1["phi_j"] + 0.056
+    t1["phi_pz"] = t1["phi_j"] + (0.056 if effect else 0.045)
     t1["phi_j_fit_spread"] = 0.0004
+    # the paper's own Table 1 beside the run's (T1g): far below the base-line in the null
+    t1["ref_ek_ep_pz"] = reference_table1()["ek_ep_pz"] * (1.0 if effect else 1e-4)
     t1.to_csv(a / "table1.csv", index=False)
 
 
@@ -186,54 +284,72 @@ EVENTS = {0.0: 6, 1e-4: 6, 1e-3: 6, 0.01: 6, 0.1: 4, 0.3: 2, 0.5: 2, 1.0: 1}
 EXTRA_EVENTS = {1e-4: 1, 1e-5: 3, 1e-7: 3}
 
 
-def _zoom_series(mu, rate, n_events, rng, n=600):
+def _zoom_series(mu, rate, n_events, rng, effect=True, n=600):
     strain = np.linspace(0, 0.0037, n)
     t = strain / rate
-    base = 1e-7 / (1 + 10 * mu) * (rate / 1e-6) ** 2
+    if effect:  # base-line falling with mu and growing as rate^2
+        base = 1e-7 / (1 + 10 * mu) * (rate / 1e-6) ** 2
+    else:
+        base = 1e-7 * (rate / 1e-6)
     ratio = base * np.exp(0.05 * rng.standard_normal(n))
-    level = 1 / (1 + 100 * mu) if mu > 0 else 1.0
+    level = (1 / (1 + 100 * mu) if mu > 0 else 1.0) if effect else 0.3
     p_slide = level * (1 + 0.001 * rng.standard_normal(n))
     starts = [30 + k * (n - 60) // n_events for k in range(n_events)]
     events = []
+    jump = 1e3 if effect else 20.0
     for k, s in enumerate(starts):
-        peak, t_r = s + 1, 5.0 * math.exp(0.05 * rng.standard_normal())
+        peak = s + 1
+        # a decay in time (the paper) or in strain (the null: t_r ~ 1 / rate)
+        t_r = 5.0 * (1.0 if effect else 1e-6 / rate) * math.exp(0.05 * rng.standard_normal())
         stop = starts[k + 1] if k + 1 < len(starts) else n
         dt = t[peak:stop] - t[peak]
-        ratio[peak:stop] += base * 1e3 * np.exp(-dt / t_r)
-        ratio[s] = 30 * base
+        ratio[peak:stop] += base * jump * np.exp(-dt / t_r)
+        ratio[s] = min(30.0, jump) * base
         above = np.flatnonzero(ratio[peak:stop] < 2 * base)
         end = peak + (int(above[0]) + 2 if above.size else stop - peak)
         end = min(end, stop)
-        p_slide[s:end] = 0.5 * level
-        under = (0 < mu < 0.3) and rate <= 1e-6
+        if effect:
+            p_slide[s:end] = 0.5 * level
+        under = effect and (0 < mu < 0.3) and rate <= 1e-6
         events.append({"kind": "event", "start": s, "peak": peak, "end": end,
                        "strain_start": strain[s], "strain_peak": strain[peak],
                        "strain_end": strain[min(end, n - 1)], "ratio_peak": ratio[peak],
                        "base": base, "jump": ratio[peak] / base, "complete": end < n,
                        "undershoot": under})
-    r_ea = (0.034 - 0.005 * mu) * (4096 / 1000) ** (2 / 3)
+    r_ea = (0.034 - 0.005 * mu) * (4096 / 1000) ** (2 / 3) * (1.0 if effect else 10.0)
     series = pd.DataFrame({"step": np.arange(n), "t": t, "strain": strain,
                            "p": 0.022 + 0.004 * strain / strain[-1], "ek": ratio, "ep": 1.0,
                            "ea": base / r_ea, "ek_ep": ratio, "p_slide": p_slide})
     return series, pd.DataFrame(events)
 
 
-def _zoom_frames(series, events, mu, rng):
+def _zoom_frames(series, events, mu, rng, effect=True):
     rows = series.iloc[::5].reset_index(drop=True)
     frames = pd.DataFrame({"frame": np.arange(len(rows)), "step": rows["step"],
                            "t": rows["t"], "strain": rows["strain"], "fn_mean": 1.0,
                            "ft_mean": 0.5 * mu})
-    gained = rng.integers(2, 5, len(rows))
-    lost = rng.integers(0, 2, len(rows))
+    if effect:  # contacts gained while quiet, lost in events
+        gained, lost = rng.integers(2, 5, len(rows)), rng.integers(0, 2, len(rows))
+    else:
+        gained, lost = rng.integers(0, 3, len(rows)), rng.integers(0, 3, len(rows))
     for s in events["start"]:
         k = int(s) // 5 + 1
         if k < len(rows):
-            gained[k], lost[k] = 5, 40
+            gained[k], lost[k] = (5, 40) if effect else (5, 5)
     frames["gained"], frames["lost"] = gained, lost
     return frames
 
 
-def _zoom_distances(frames, events, mu, rng):
+DIAGRAM_POINTS = 30000  # large enough for W2/bottleneck = 300 (the bound: sqrt(4 x 30000))
+
+
+def _w2(net: str, mu: float, effect: bool) -> float:
+    if not effect:  # no collapse, no tangential/normal contrast
+        return 0.05 * (1 + 10 * mu)
+    return 0.05 * (1.2 - 0.2 * mu) if net == "normal" else 0.5 / (1 + 1000 * mu) ** 0.6
+
+
+def _zoom_distances(frames, events, mu, rng, effect=True):
     rows = []
     a, b = frames["strain"].to_numpy()[:-1], frames["strain"].to_numpy()[1:]
     hit = np.zeros(a.size, dtype=bool)
@@ -244,21 +360,29 @@ def _zoom_distances(frames, events, mu, rng):
             if net == "tangential" and mu == 0:
                 continue
             for dim in (0, 1):
-                w = 0.05 * (1.2 - 0.2 * mu) if net == "normal" else 0.5 / (1 + 1000 * mu) ** 0.6
-                w *= (5.0 if hit[k] else 1.0) * math.exp(0.1 * rng.standard_normal())
+                w = _w2(net, mu, effect) * ((5.0 if effect else 0.8) if hit[k] else 1.0)
+                w *= math.exp(0.1 * rng.standard_normal())
                 rows.append({"frame_a": k, "frame_b": k + 1, "network": net, "dim": dim,
-                             "w2": w, "bottleneck": w / 300, "mu": mu})
+                             "w2": w, "bottleneck": w / (300 if effect else 5), "mu": mu})
     return pd.DataFrame(rows)
 
 
-def _write_zoom(a: Path, rng, config):
+def _zoom_measures(frames, mu):
+    nets = ("normal",) if mu == 0 else ("normal", "tangential")
+    return pd.DataFrame([{"frame": f, "network": net, "dim": dim,
+                          "n_generators": DIAGRAM_POINTS}
+                         for f in frames["frame"] for net in nets for dim in (0, 1)])
+
+
+def _write_zoom(a: Path, rng, config, effect: bool):
     zr = float(config["zoom"]["strain_rate"])
-    runs = [(mu, zr, EVENTS[mu]) for mu in MUS]
-    runs += [(0.1, r, n) for r, n in EXTRA_EVENTS.items()]
+    events_of = EVENTS if effect else dict.fromkeys(EVENTS, 4)
+    runs = [(mu, zr, events_of[mu]) for mu in MUS]
+    runs += [(0.1, r, n if effect else 4) for r, n in EXTRA_EVENTS.items()]
     for mu, rate, n_ev in runs:
         stem = a / f"zoom_mu{_label(mu)}_rate{_label(rate)}"
-        series, events = _zoom_series(mu, rate, n_ev, rng)
-        frames = _zoom_frames(series, events, mu, rng)
+        series, events = _zoom_series(mu, rate, n_ev, rng, effect)
+        frames = _zoom_frames(series, events, mu, rng, effect)
         series.to_csv(f"{stem}_series.csv", index=False)
         events.to_csv(f"{stem}_events.csv", index=False)
         frames.to_csv(f"{stem}_frames.csv", index=False)
@@ -266,58 +390,114 @@ def _write_zoom(a: Path, rng, config):
                        "transient_rows": 0, "quiet_fraction": 0.8}]).to_csv(
             f"{stem}_event_summary.csv", index=False)
         if rate == zr:
-            _zoom_distances(frames, events, mu, rng).to_csv(f"{stem}_distances.csv",
-                                                            index=False)
+            _zoom_distances(frames, events, mu, rng, effect).to_csv(f"{stem}_distances.csv",
+                                                                    index=False)
+            _zoom_measures(frames, mu).to_csv(f"{stem}_measures.csv", index=False)
+    lost = 150 if effect else 25
     pd.DataFrame({"x": [0.1, 0.2], "y": 0.0, "z": 0.0, "d": 1.0, "gained": [True, False],
                   "lost": [False, True], "frame_a": 3, "frame_b": 9, "contacts_gained": 25,
-                  "contacts_lost": 150}).to_csv(a / "event_particles.csv", index=False)
+                  "contacts_lost": lost}).to_csv(a / "event_particles.csv", index=False)
 
 
-def _window_rows():
-    mu = np.array(MU_POS)
+# relative batch-means error of each window mean (the default run's medians)
+WINDOW_ERROR = {"F_n": 0.002, "F_t/mu": 0.002, "W2": 0.15, "other": 0.004}
+
+
+def _window_profiles(mu: np.ndarray, effect: bool) -> dict:
+    """quantity: (mean, scaled_mean) per mu > 0, with the paper's effect or without."""
     knee = np.minimum(mu, 0.3)
-    table = {  # quantity: (mean, scaled_mean)
-        "F_n": (1 + 0.1 * np.log10(np.minimum(mu, 0.3) / 1e-4), np.ones_like(mu)),
-        "F_t/mu": (np.where(mu >= 0.1, 0.1 / mu, 0.5 * mu ** -0.3),
-                   np.where(mu >= 0.1, 0.1 / mu, 0.5 * mu ** -0.3)),
-        "W2b0_n": (0.06 * mu ** -0.05,) * 2, "W2b1_n": (0.07 * mu ** -0.05,) * 2,
-        "W2b0_t": (0.5 * mu ** -0.6,) * 2, "W2b1_t": (0.6 * mu ** -0.6,) * 2,
-        "TP0_n": (2 * knee ** -0.05, np.ones_like(mu)), "TP1_n": (3 * knee ** -0.05,
-                                                               np.ones_like(mu)),
-        "TP0_t": (mu ** -0.3,) * 2, "TP1_t": (2 * mu ** -0.3,) * 2,
-        "NG0_n": (np.full(mu.size, 0.15),) * 2, "NG1_n": (1.3 * mu ** -0.03,) * 2,
-        "NG0_t": (0.1 * mu ** 0.05,) * 2, "NG1_t": (1.2 * mu ** -0.03,) * 2,
-        "L0_n": (np.full(mu.size, 0.4),) * 2, "L1_n": (0.8 * mu ** 0.03,) * 2,
-        "L0_t": (0.3 * mu ** -0.1,) * 2, "L1_t": (0.5 * mu ** -0.1,) * 2,
+    flat = np.ones_like(mu)
+    if effect:
+        return {
+            "F_n": (1 + 0.1 * np.log10(knee / 1e-4), flat),
+            "F_t/mu": (np.where(mu >= 0.1, 0.1 / mu, 0.5 * mu ** -0.3),) * 2,
+            "W2b0_n": (0.06 * mu ** -0.1,) * 2, "W2b1_n": (0.07 * mu ** -0.1,) * 2,
+            "W2b0_t": (0.5 * mu ** -0.6,) * 2, "W2b1_t": (0.6 * mu ** -0.6,) * 2,
+            "TP0_n": (2 * knee ** -0.05, flat), "TP1_n": (3 * knee ** -0.05, flat),
+            "TP0_t": (mu ** -0.3,) * 2, "TP1_t": (2 * mu ** -0.3,) * 2,
+            "NG0_n": (0.15 * flat,) * 2, "NG1_n": (1.3 * knee ** -0.03,) * 2,
+            "NG0_t": (0.1 * mu ** 0.05,) * 2, "NG1_t": (1.2 * knee ** -0.03,) * 2,
+            "L0_n": (0.4 * flat,) * 2, "L1_n": (0.8 * knee ** 0.03,) * 2,
+            "L0_t": (0.3 * mu ** -0.1,) * 2, "L1_t": (0.5 * mu ** -0.1,) * 2,
+        }
+    trend = 1 + 0.2 * np.log10(mu / 1e-4)  # where the paper says constant
+    return {
+        "F_n": (1.2 * flat, trend), "F_t/mu": (np.where(mu >= 0.1, 0.3, 1e-3 / mu), 0.3 * flat),
+        **{q: (flat,) * 2 for q in ("W2b0_n", "W2b1_n", "W2b0_t", "W2b1_t", "TP0_t", "TP1_t",
+                                    "NG1_n", "NG0_t", "NG1_t", "L1_n", "L0_t", "L1_t")},
+        "TP0_n": (flat, trend), "TP1_n": (flat, trend), "NG0_n": (0.15 * trend,) * 2,
+        "L0_n": (0.4 * trend,) * 2,
     }
+
+
+def _window_rows(rng, effect: bool = True):
+    mu = np.array(MU_POS)
     rows = []
-    for q, (mean, scaled) in table.items():
+    for q, (mean, scaled) in _window_profiles(mu, effect).items():
+        rel = WINDOW_ERROR.get(q, WINDOW_ERROR["W2" if q.startswith("W2") else "other"])
         for m, v, s in zip(mu, mean, scaled, strict=True):
-            rel = 0.05 if q in ("F_n",) and s == 1 else 0.003
-            rows.append({"mu": m, "quantity": q, "mean": v, "std": 0.003 * v, "n": 100,
-                         "scaled_mean": s, "scaled_std": max(rel, 0.003) * s})
-    rows.append({"mu": 0.0, "quantity": "F_n", "mean": 1.0, "std": 0.01, "n": 100,
-                 "scaled_mean": 1.3, "scaled_std": 0.01})
+            v = v * (1 + rel * rng.standard_normal())
+            s = s * (1 + rel * rng.standard_normal())
+            rows.append({"mu": m, "quantity": q, "mean": v, "std": 5 * rel * v, "n": 190,
+                         "scaled_mean": s, "scaled_std": 5 * rel * s, "se": rel * v,
+                         "scaled_se": rel * s, "se_dof": 7, "n_realisations": 1})
+    rows.append({"mu": 0.0, "quantity": "F_n", "mean": 1.0, "std": 0.01, "n": 190,
+                 "scaled_mean": 1.3, "scaled_std": 0.01, "se": 0.002, "scaled_se": 0.002,
+                 "se_dof": 7, "n_realisations": 1})
     return pd.DataFrame(rows)
+
+
+def _synthetic_run(root: Path, config, effect: bool) -> Path:
+    a = root / f"seed{config['seed']}" / "analysis"  # the one realisation's tables
+    a.mkdir(parents=True)
+    rng = np.random.default_rng(4)
+    _write_loading(a, rng, effect)
+    _write_zoom(a, rng, config, effect)
+    (root / "analysis").mkdir()
+    (a / "table1.csv").rename(root / "analysis/table1.csv")  # the tables over realisations
+    _window_rows(rng, effect).to_csv(root / "analysis/window_averages.csv", index=False)
+    return root
 
 
 @pytest.fixture(scope="module")
 def synthetic(tmp_path_factory, config):
-    root = tmp_path_factory.mktemp("claims") / "results" / "synthetic"
-    a = root / f"seed{config['seed']}" / "analysis"  # the one realisation's tables
-    a.mkdir(parents=True)
-    rng = np.random.default_rng(4)
-    _write_loading(a, rng, reference_table1())
-    _write_zoom(a, rng, config)
-    (root / "analysis").mkdir()
-    (a / "table1.csv").rename(root / "analysis/table1.csv")  # the tables over realisations
-    _window_rows().to_csv(root / "analysis/window_averages.csv", index=False)
-    return root
+    return _synthetic_run(tmp_path_factory.mktemp("claims") / "results" / "synthetic", config,
+                          effect=True)
+
+
+@pytest.fixture(scope="module")
+def null_synthetic(tmp_path_factory, config):
+    return _synthetic_run(tmp_path_factory.mktemp("null") / "results" / "synthetic", config,
+                          effect=False)
 
 
 @pytest.fixture(scope="module")
 def table(synthetic, config):
     return C.claims_table(C.load_inputs(config, synthetic, cost_notes(config)))
+
+
+@pytest.fixture(scope="module")
+def null_table(null_synthetic, config):
+    return C.claims_table(C.load_inputs(config, null_synthetic, cost_notes(config)))
+
+
+# claims whose other outcome is that the paper contradicts itself (a check of the paper's
+# statements against each other)
+NULL_VERDICT = {"T1g": {C.PAPER_INCONSISTENT}}
+
+
+@pytest.mark.parametrize("claim", [c.id for c in C.CLAIMS])
+def test_claim_holds_with_the_paper_s_effect(table, claim):
+    row = table.set_index("id").loc[claim]
+    assert row["verdict"] == C.HOLDS, (claim, row["run"], row["why"])
+
+
+@pytest.mark.parametrize("claim", [c.id for c in C.CLAIMS])
+def test_claim_does_not_hold_without_the_effect(null_table, claim):
+    row = null_table.set_index("id").loc[claim]
+    allowed = NULL_VERDICT.get(claim, {C.FAILS, C.UNRESOLVED})
+    assert row["verdict"] in allowed, (claim, row["verdict"], row["run"])
+    assert row["run"] not in ("no data", "not computed"), (claim, row["why"])
 
 
 def test_input_paths_name_every_table_the_analysis_rules_write(config, synthetic):

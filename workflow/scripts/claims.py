@@ -4,7 +4,7 @@ import sys
 from pathlib import Path
 
 from packings.analysis import claims
-from packings.workflow.notes import cost_notes, paper_preset
+from packings.workflow.notes import claim_commands, cost_notes, paper_preset, preset_file
 
 sm = snakemake  # noqa: F821
 with open(sm.log[0], "w") as log:
@@ -12,7 +12,9 @@ with open(sm.log[0], "w") as log:
     config = dict(sm.params.config)
     notes = cost_notes(config, paper_preset(sm.params.paper_preset))
     results = Path(sm.output.csv).parent.parent  # results/<preset>/claims/claims.csv
-    table = claims.claims_table(claims.load_inputs(config, str(results), notes))
+    commands = claim_commands(config, preset_file(config))
+    table = claims.claims_table(claims.load_inputs(config, str(results), notes),
+                                commands=commands)
     table.to_csv(sm.output.csv, index=False)
     Path(sm.output.md).write_text(claims.claims_markdown(table, config))
     for path in sm.output.captions:

@@ -1,6 +1,7 @@
 """Which findings of the paper a run reproduces: one row per checkable statement of the paper's
 Sections 3-5 and appendices, the quantity this run gives for it, a criterion written from the
-paper's words, and a verdict (`holds`, `fails`, `not resolved here`) with its reason.
+paper's words, and a verdict (`holds`, `fails`, `not resolved here`, `paper inconsistent`)
+with its reason.
 
 (a) Criterion functions (`falls_with_mu`, `power_law_slope`, `peaks_coincide`, ...): small and
     pure, each returns a :class:`Verdict` with the value it measured.
@@ -9,14 +10,15 @@ paper's words, and a verdict (`holds`, `fails`, `not resolved here`) with its re
 (c) :func:`claims_table`, :func:`claims_markdown` and :func:`caption_rst` (the verdicts of one
     figure, included by its report caption).
 
-Spread. Every decision is taken on +-2 sigma of the run's own spread: a slope, a level or a
-ratio holds when its 2-sigma interval lies on the side the paper states, fails when it lies
-on the other side, and is not resolved here when it straddles the bound. Sigma is the standard
-deviation of the frames of the pressure window (window averages, as the paper's error bars),
-the scatter of a loading branch about a local linear fit (values at fixed phi or at p_z), the
-spread of block medians of the quiet rows (base-lines, levels), sqrt(n) for counts, and the
-event-to-event spread for decay times. The presets have one seed each, so no seed spread
-enters.
+Spread. Every decision is taken on +-2 sigma, where +-2 sigma is a 95 % interval: a slope, a
+level or a ratio holds when its interval lies on the side the paper states, fails when it lies
+on the other side, and is not resolved here when it straddles the bound. For window averages
+sigma is the standard error of the window mean (seed to seed with >= 3 realisations, else batch
+means of the frames, :mod:`packings.analysis.uncertainty`); for values at fixed phi or at p_z
+the scatter of a loading branch about a local linear fit; for base-lines and levels the spread
+of block medians of the quiet rows; sqrt(n) for counts; the event-to-event spread for decay
+times. Slopes over mu are unweighted fits (:func:`_fit`). A fourth verdict, `paper
+inconsistent`, says that the paper's statement contradicts its own definitions or numbers.
 """
 
 from __future__ import annotations
@@ -28,17 +30,23 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy import stats
 
+from packings.analysis.uncertainty import MIN_SEEDS, decision_sigma
 from packings.layout import mu_labels, realisation_dir, seeds, zoom_runs
 
 HOLDS, FAILS, UNRESOLVED = "holds", "fails", "not resolved here"
-VERDICTS = (HOLDS, FAILS, UNRESOLVED)
+PAPER_INCONSISTENT = "paper inconsistent"  # the paper's statement contradicts its definitions
+VERDICTS = (HOLDS, FAILS, UNRESOLVED, PAPER_INCONSISTENT)
 COLUMNS = ["id", "section", "figure", "statement", "quantity", "criterion", "paper", "run",
-           "verdict", "why", "n_realisations"]
+           "verdict", "why", "command", "cost", "n_realisations"]
 PAPER_N = 4096
 PAPER_LOADING_RATE = 1e-7
 PAPER_ZOOM_RATE = 1e-8
 PAPER_SLOW_RATES = (1e-8, 1e-9)
+# a quiet packing lies at or above its base-line; an undershoot dips below it, in the default
+# run by at most 3.4x: a value 10x below is no undershoot
+PAPER_UNDERSHOOT_DEPTH = 10.0
 LN10 = math.log(10.0)
 
 
@@ -101,26 +109,24 @@ def _prepare(x, y, sigma=None, log=False):
 
 
 def _fit(x: np.ndarray, y: np.ndarray, s: np.ndarray) -> tuple[float, float, float]:
-    """Straight line y(x): slope, its standard error and the residual standard deviation.
-    With every sigma known the fit is weighted and the error inflated by sqrt(chi2/dof) when
-    the points scatter more than their sigma; else the error comes from the residuals."""
+    """Straight line y(x), unweighted so that no single precise point decides the slope:
+    slope, its error and the residual standard deviation. The error is the larger of the
+    residuals' standard error (as a decision sigma with n - 2 degrees of freedom, so that
+    +-2 of it is a 95 % interval with few points) and the points' own sigma propagated
+    through the fit (where every sigma is known)."""
     n = x.size
     if n < 2 or np.unique(x).size < 2:
         return math.nan, math.nan, math.nan
-    known = bool(np.all(np.isfinite(s) & (s > 0)))
-    w = 1.0 / s ** 2 if known else np.ones(n)
-    xm, ym = np.sum(w * x) / np.sum(w), np.sum(w * y) / np.sum(w)
-    sxx = float(np.sum(w * (x - xm) ** 2))
-    slope = float(np.sum(w * (x - xm) * (y - ym)) / sxx)
+    xm, ym = float(x.mean()), float(y.mean())
+    sxx = float(np.sum((x - xm) ** 2))
+    slope = float(np.sum((x - xm) * (y - ym)) / sxx)
     res = y - ym - slope * (x - xm)
     sd = math.sqrt(float(np.sum(res ** 2)) / (n - 2)) if n > 2 else math.nan
-    if known:
-        se = math.sqrt(1.0 / sxx)
-        if n > 2:
-            se *= math.sqrt(max(1.0, float(np.sum(w * res ** 2)) / (n - 2)))
-    else:
-        se = math.sqrt(float(np.sum(res ** 2)) / (n - 2) / sxx) if n > 2 else math.nan
-    return slope, se, sd
+    from_residuals = decision_sigma(sd / math.sqrt(sxx), n - 2) if n > 2 else math.nan
+    known = bool(np.all(np.isfinite(s) & (s > 0)))
+    from_points = math.sqrt(float(np.sum((x - xm) ** 2 * s ** 2))) / sxx if known else math.nan
+    errors = [e for e in (from_residuals, from_points) if math.isfinite(e)]
+    return slope, (max(errors) if errors else math.nan), sd
 
 
 def _interval(lo: float, hi: float, a: float, b: float) -> str:
@@ -192,9 +198,9 @@ def _trend(mu, values, sigma, sign: int, log: bool) -> Verdict:
 
 
 def falls_with_mu(mu, values, sigma=None, log: bool = False) -> Verdict:
-    """Falls with mu: the slope of a fit against log10 mu (weights 1/sigma^2, mu = 0 a decade
-    below the smallest mu) below zero by more than 2 sigma, and no step between neighbouring
-    mu rising by more than 2 sigma of the two points."""
+    """Falls with mu: the slope of an unweighted fit against log10 mu (:func:`_fit`; mu = 0 a
+    decade below the smallest mu) below zero by more than 2 sigma, and no step between
+    neighbouring mu rising by more than 2 sigma of the two points."""
     return _trend(mu, values, sigma, -1, log)
 
 
@@ -203,9 +209,16 @@ def rises_with_mu(mu, values, sigma=None, log: bool = False) -> Verdict:
     return _trend(mu, values, sigma, +1, log)
 
 
+CONSTANT_P = 0.01  # chi-square p-value below which the values differ beyond their sigma
+CONSTANT_RESOLUTION = 0.25  # relative 2-sigma above which "constant" cannot be told apart
+
+
 def constant_with_mu(mu, values, sigma, log: bool = False) -> Verdict:
-    """Constant within the error bars: every value within 2 of its own sigma of the weighted
-    mean."""
+    """Constant within the errors: the chi-square of the values about their weighted mean
+    (n - 1 degrees of freedom) has p >= :data:`CONSTANT_P`; fails below. Not resolved where
+    the median 2 sigma exceeds :data:`CONSTANT_RESOLUTION` of the values (log10 units with
+    `log`): errors that wide would call a change of that size constant. One test for all the
+    values, so that more values of mu do not make a constant quantity fail by chance."""
     mu = np.asarray(mu, dtype=float).ravel()
     v = np.asarray(values, dtype=float).ravel()
     s = _sig(sigma, v.size)
@@ -219,14 +232,22 @@ def constant_with_mu(mu, values, sigma, log: bool = False) -> Verdict:
     w = 1.0 / ys ** 2
     mean = float(np.sum(w * y) / np.sum(w))
     dev = np.abs(y - mean) / ys
+    chi2 = float(np.sum(dev ** 2))
+    p = float(stats.chi2.sf(chi2, y.size - 1))
     k = int(np.argmax(dev))
     centre = 10 ** mean if log else mean
-    value = (f"{_g(v[ok].min())} to {_g(v[ok].max())}, mean {_g(centre)}, largest deviation "
-             f"{dev[k]:.2g} sigma (mu = {_mu_text(mu[ok][k])})")
-    if dev[k] <= 2.0:
-        return Verdict(HOLDS, value)
-    return Verdict(FAILS, value, f"mu = {_mu_text(mu[ok][k])} lies {dev[k]:.2g} sigma from "
-                   "the mean (more than 2)")
+    rel = float(np.median(2 * ys)) if log else float(np.median(2 * ys / np.abs(y)))
+    value = (f"{_g(v[ok].min())} to {_g(v[ok].max())}, mean {_g(centre)}, chi2 {chi2:.3g} for "
+             f"{y.size - 1} dof (p = {p:.2g}), largest deviation {dev[k]:.2g} sigma "
+             f"(mu = {_mu_text(mu[ok][k])})")
+    if p < CONSTANT_P:
+        return Verdict(FAILS, value, f"the values differ beyond their errors (p = {p:.2g} < "
+                       f"{CONSTANT_P:g}); mu = {_mu_text(mu[ok][k])} lies {dev[k]:.2g} sigma "
+                       "from the mean")
+    if rel > CONSTANT_RESOLUTION:
+        return Verdict(UNRESOLVED, value, f"the 2-sigma errors ({rel:.2g} of the values) are too "
+                       f"wide to tell constancy from a change of {CONSTANT_RESOLUTION:.0%}")
+    return Verdict(HOLDS, value)
 
 
 def _split(mu, values, sigma, knee: float):
@@ -291,8 +312,8 @@ def within_factor(value: float, target: float, factor: float, sigma: float | Non
 
 
 def slope_between(x, y, lo: float, hi: float, sigma=None) -> Verdict:
-    """Log-log slope of y(x) with its 2-sigma interval inside [lo, hi] (sigma of y, the fit
-    weighted and error inflated as in :func:`falls_with_mu`; two points need a sigma)."""
+    """Log-log slope of y(x) with its 2-sigma interval inside [lo, hi] (sigma of y; the
+    unweighted fit of :func:`_fit`; two points need a sigma)."""
     x = np.asarray(x, dtype=float).ravel()
     lx = np.log10(np.where(x > 0, x, np.nan))
     lx, ly, ls = _prepare(lx, y, sigma, log=True)
@@ -430,8 +451,15 @@ def drops_during_events(runs: Iterable[Sequence], pre_rows: int = 20, sigmas: fl
     return Verdict(FAILS, value, f"fewer than {min_fraction:.0%} of the events drop")
 
 
-def undershoots_by_mu(mu, n_undershoots, n_events, knee: float = 0.3) -> Verdict:
-    """Undershoots for 0 < mu < knee, none for mu = 0 and mu > knee (knee itself is neither)."""
+UNDERSHOOT_SHARE = 0.5  # "after each event": at least half the events of 0 < mu < knee
+
+
+def undershoots_by_mu(mu, n_undershoots, n_events, knee: float = 0.3,
+                      share: float = UNDERSHOOT_SHARE) -> Verdict:
+    """Undershoots follow the events of 0 < mu < knee, none those of mu = 0 and mu > knee
+    (knee itself is neither): holds when at least `share` of the events of 0 < mu < knee
+    (summed) have one and no other event has; fails on an undershoot outside, or on a share
+    below `share` by more than 2 binomial sigma; otherwise not resolved."""
     mu = np.asarray(mu, dtype=float).ravel()
     nu = np.nan_to_num(np.asarray(n_undershoots, dtype=float).ravel())
     ne = np.nan_to_num(np.asarray(n_events, dtype=float).ravel())
@@ -444,9 +472,19 @@ def undershoots_by_mu(mu, n_undershoots, n_events, knee: float = 0.3) -> Verdict
     if (nu[outer] > 0).any():
         bad = ", ".join(_mu_text(m) for m in mu[outer & (nu > 0)])
         return Verdict(FAILS, value, f"undershoots at mu = {bad}")
-    if (nu[mid] > 0).any():
+    events = float(ne[mid].sum())
+    if events == 0:
+        return Verdict(UNRESOLVED, value, f"no event for 0 < mu < {knee:g}")
+    got = float(nu[mid].sum()) / events
+    sigma = math.sqrt(share * (1 - share) / events)
+    value += f"; share for 0 < mu < {knee:g}: {got:.2g} of {events:g} events"
+    if got >= share:
         return Verdict(HOLDS, value)
-    return Verdict(UNRESOLVED, value, "no undershoot at any mu")
+    if got + 2 * sigma < share:
+        return Verdict(FAILS, value, f"fewer than {share:.0%} of the events of 0 < mu < "
+                       f"{knee:g} are followed by an undershoot (beyond 2 sigma)")
+    return Verdict(UNRESOLVED, value, f"the share is below {share:.0%} within 2 binomial sigma "
+                   f"of {events:g} events")
 
 
 def undershoots_at_slow_rates(rates, n_undershoots, n_events) -> Verdict:
@@ -469,11 +507,33 @@ def undershoots_at_slow_rates(rates, n_undershoots, n_events) -> Verdict:
                    "slowest")
 
 
+def at_or_above_baseline(values, baselines, depth: float, labels: Sequence[str] | None = None
+                         ) -> Verdict:
+    """Two statements of the paper agree: each value at or above its base-line up to a factor
+    `depth` (value / base-line >= 1 / depth); below it the paper is inconsistent."""
+    v = np.asarray(values, dtype=float).ravel()
+    b = np.asarray(baselines, dtype=float).ravel()
+    labels = list(labels) if labels is not None else [str(i) for i in range(v.size)]
+    ok = np.isfinite(v) & np.isfinite(b) & (b > 0)
+    if not ok.any():
+        return Verdict(UNRESOLVED, "no finite pair", "no value with a base-line")
+    r = v[ok] / b[ok]
+    lab = np.asarray(labels, dtype=object)[ok]
+    value = "; ".join(f"{x}: {_g(a)} / {_g(c)} = {_g(q)}" for x, a, c, q in
+                      zip(lab, v[ok], b[ok], r, strict=True))
+    low = r < 1.0 / depth
+    if low.any():
+        return Verdict(PAPER_INCONSISTENT, value, "; ".join(
+            f"{x}: {_g(1 / q)}x below its base-line" for x, q in zip(lab[low], r[low],
+                                                                      strict=True)))
+    return Verdict(HOLDS, value)
+
+
 CRITERIA: dict[str, Callable[..., Verdict]] = {f.__name__: f for f in (
     falls_with_mu, rises_with_mu, constant_with_mu, rises_then_flat, falls_then_flat,
     constant_within, within_factor, slope_between, power_law_slope, ratio_at_least,
     count_between, positive_mean, collapses, peaks_coincide, drops_during_events,
-    undershoots_by_mu, undershoots_at_slow_rates)}
+    undershoots_by_mu, undershoots_at_slow_rates, at_or_above_baseline)}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -818,20 +878,43 @@ def _load_at_phi(d: RunData, column: str, phi0: float, half: float = 0.005,
     return np.asarray(mus), vals, np.asarray(sigs, dtype=float)
 
 
+def window_sigma(rows: pd.DataFrame, scaled: bool = False) -> np.ndarray:
+    """Decision sigma of window means (rows of window_averages.csv): the seed-to-seed
+    standard error where at least :data:`MIN_SEEDS` realisations give the row, else the
+    batch-means error of the frames (:mod:`packings.analysis.uncertainty`)."""
+    pre = "scaled_" if scaled else ""
+    if f"{pre}se" not in rows:
+        raise Missing("window_averages.csv has no standard errors (rerun the analysis)")
+    k = _col(rows, "n_realisations", "window_averages.csv") if "n_realisations" in rows \
+        else np.ones(len(rows))
+    sd = _col(rows, f"{pre}sd_seeds", "window_averages.csv") if f"{pre}sd_seeds" in rows \
+        else np.full(len(rows), np.nan)
+    se, dof = _col(rows, f"{pre}se", "window_averages.csv"), _col(rows, "se_dof",
+                                                                  "window_averages.csv")
+    out = []
+    for ki, sdi, sei, di in zip(k, sd, se, dof, strict=True):
+        if ki >= MIN_SEEDS and math.isfinite(sdi):
+            out.append(decision_sigma(sdi / math.sqrt(ki), ki - 1))
+        else:
+            out.append(decision_sigma(sei, di))
+    return np.asarray(out, dtype=float)
+
+
 def _window(d: RunData, quantity: str, scaled: bool = False, mu_min: float = 0.0,
             mu_max: float = math.inf) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(mu, mean, std) of a window average for mu_min <= mu <= mu_max and mu > 0."""
+    """(mu, mean, sigma) of a window average for mu_min <= mu <= mu_max and mu > 0, sigma
+    from :func:`window_sigma`."""
     w = d.window
     if w is None or not {"mu", "quantity"} <= set(w.columns):
         raise Missing("analysis/window_averages.csv is missing")
     g = w[(w["quantity"] == quantity) & (w["mu"] > 0)]
     g = g[(g["mu"] >= mu_min * (1 - 1e-9)) & (g["mu"] <= mu_max * (1 + 1e-9))]
-    m, s = ("scaled_mean", "scaled_std") if scaled else ("mean", "std")
+    m = "scaled_mean" if scaled else "mean"
     if not len(g) or m not in g:
         raise Missing(f"window_averages.csv has no {quantity} rows")
     g = g.sort_values("mu")
     return (g["mu"].to_numpy(float), _col(g, m, "window_averages.csv"),
-            _col(g, s, "window_averages.csv"))
+            window_sigma(g, scaled))
 
 
 def _distances(d: RunData, mu: float) -> pd.DataFrame:
@@ -1195,20 +1278,82 @@ def _f8_large_mu(d: RunData) -> Verdict:
     return combine(parts, ["beta0 ", "beta1 "])
 
 
+PAPER_BOTTLENECK_RATIO = 100.0  # "2-3 orders of magnitude"
+
+
+def _diagram_sizes(tables: Mapping) -> pd.DataFrame:
+    """Frame pairs of a zoom run's distances with the points of both diagrams (n_a, n_b)."""
+    dist, meas = tables.get("distances"), tables.get("measures")
+    need = {"frame_a", "frame_b", "network", "dim", "w2", "bottleneck"}
+    if dist is None or meas is None or not need <= set(dist.columns) \
+            or not {"frame", "network", "dim", "n_generators"} <= set(meas.columns):
+        return pd.DataFrame(columns=[*need, "n_a", "n_b"])
+    n = meas[["frame", "network", "dim", "n_generators"]]
+    out = dist.merge(n.rename(columns={"frame": "frame_a", "n_generators": "n_a"}),
+                     on=["frame_a", "network", "dim"])
+    return out.merge(n.rename(columns={"frame": "frame_b", "n_generators": "n_b"}),
+                     on=["frame_b", "network", "dim"])
+
+
 def _f8_bottleneck(d: RunData) -> Verdict:
-    ratios = []
-    for _, t in d.runs_at():
-        dist = t.get("distances")
-        if dist is None or not {"w2", "bottleneck"} <= set(dist.columns):
+    """W2 <= sqrt(2 (n_A + n_B)) x bottleneck for any two diagrams of n_A and n_B points: the
+    bottleneck's optimal matching has at most n_A + n_B pairs, each of L-infinity cost at most
+    the bottleneck and so of Euclidean cost at most sqrt(2) times it (to the diagonal too), and
+    W2 is at most that matching's L2 cost. The paper's ratio needs diagrams large enough."""
+    pairs = [_diagram_sizes(t) for _, t in d.runs_at()]
+    pairs = pd.concat(pairs, ignore_index=True) if pairs else pd.DataFrame()
+    if not len(pairs):
+        raise Missing("no zoom distances with bottleneck and diagram sizes (measures)")
+    w, b = pairs["w2"].to_numpy(float), pairs["bottleneck"].to_numpy(float)
+    ok = np.isfinite(w) & np.isfinite(b) & (b > 0)
+    pairs, ratio = pairs[ok], w[ok] / b[ok]
+    bound = np.sqrt(2.0 * (pairs["n_a"].to_numpy(float) + pairs["n_b"].to_numpy(float)))
+    if np.any(ratio > bound * (1 + 1e-9)):
+        return Verdict(FAILS, f"{int((ratio > bound).sum())} pairs above the bound",
+                       "W2/bottleneck exceeds sqrt(2 (n_A + n_B)): a distance is wrong")
+    run = f"median W2/bottleneck over {ratio.size} frame pairs {_g(np.median(ratio))}"
+    scale = PAPER_N / d.n if d.n else math.nan
+    limits = []
+    for (net, dim), g in pairs.groupby(["network", "dim"]):
+        paper_bound = float(np.sqrt(2.0 * (g["n_a"] + g["n_b"]).max() * scale))
+        limits.append((paper_bound, f"{net} beta{int(dim)}",
+                       int(max(g["n_a"].max(), g["n_b"].max()))))
+    low = [x for x in limits if x[0] < PAPER_BOTTLENECK_RATIO]
+    if low:
+        text = "; ".join(f"{name}: diagrams of up to {n} points here, W2/bottleneck <= "
+                         f"{_g(bnd)} at N = {PAPER_N}" for bnd, name, n in low)
+        return Verdict(PAPER_INCONSISTENT, f"{run}; bound at N = {PAPER_N}: {text}",
+                       f"W2 <= sqrt(2 (n_A + n_B)) x bottleneck for any two diagrams (W2 with "
+                       f"the Euclidean ground metric, the bottleneck with L-infinity); with the "
+                       f"diagram sizes of this run scaled to N = {PAPER_N} ({text}) a ratio of "
+                       f"{PAPER_BOTTLENECK_RATIO:g} or more cannot occur")
+    return _at(f"{run}: ", ratio_at_least(float(np.median(ratio)), 1.0,
+                                          PAPER_BOTTLENECK_RATIO))
+
+
+def _t1_ek_ep_baseline(d: RunData) -> Verdict:
+    """Table 1's E_k/E_p(p_z) against the base-line Fig. 4 implies at the paper's scale:
+    (E_k/E_a)_Fig4 x E_a/E_p, with E_a/E_p at p_z from this run's loading scaled by
+    (rate_paper / rate)^2 (N_paper / N)^(2/3) (E_a ~ M rate^2 L^2, E_p ~ N at fixed p)."""
+    t = _table1(d)
+    rate = float(d.config.get("loading", {}).get("strain_rate", math.nan))
+    scale = (PAPER_LOADING_RATE / rate) ** 2 * (PAPER_N / d.n) ** (2.0 / 3.0) if d.n \
+        else math.nan
+    paper, base, labels = [], [], []
+    for mu, ek_ea in ((0.0, 0.034), (1.0, 0.029)):
+        s = _pick(d.load_series, mu)
+        row = t[np.isclose(t["mu"].to_numpy(float), mu)]
+        if s is None or not len(row) or "ref_ek_ep_pz" not in row or "ea_ep" not in s:
             continue
-        w, b = dist["w2"].to_numpy(float), dist["bottleneck"].to_numpy(float)
-        ok = np.isfinite(w) & np.isfinite(b) & (b > 0)
-        ratios.append(w[ok] / b[ok])
-    ratios = np.concatenate(ratios) if ratios else np.array([])
-    if not ratios.size:
-        raise Missing("no zoom distances with a bottleneck column")
-    return _at(f"median W2/bottleneck over {ratios.size} frame pairs: ",
-               ratio_at_least(float(np.median(ratios)), 1.0, 100.0))
+        ea_ep = _local(_col(s, "p", "series"), _col(s, "ea_ep", "series"), d.p_z,
+                       0.2 * d.p_z)[0]
+        paper.append(float(row["ref_ek_ep_pz"].iloc[0]))
+        base.append(ek_ea * ea_ep * scale)
+        labels.append(f"mu {_mu_text(mu)}")
+    if not paper:
+        raise Missing("table1.csv (with the paper's values) or the mu = 0 / 1 loading series")
+    return _at("Table 1 / implied base-line, ", at_or_above_baseline(
+        paper, base, PAPER_UNDERSHOOT_DEPTH, labels))
 
 
 def _pairs(d: RunData, mu: float):
@@ -1277,9 +1422,11 @@ class Claim:
 FALL = ("slope of a fit against log10 μ below 0 beyond 2σ (μ = 0 a decade below the smallest "
         "μ), and no step between neighbouring μ rising beyond 2σ")
 RISE = FALL.replace("below 0", "above 0").replace("rising", "falling")
-CONST = "every value within 2 of its own σ of the weighted mean (the paper's error bars)"
+CONST = (f"χ² of the values about their weighted mean with p ≥ {CONSTANT_P:g} (one test for "
+         f"all μ), and 2σ narrower than {CONSTANT_RESOLUTION:.0%} of the values")
 LOAD = ("loading_rate", "size")
-WIN_SIGMA = "σ = standard deviation of the frames of the window"
+WIN_SIGMA = ("σ = standard error of the window mean (seed to seed with ≥ 3 realisations, else "
+             "batch means of the frames), Student-t 95 %")
 PHI_A = "φ = largest φ_j + 0.03 (every μ jammed)"
 PHI_B = "φ = smallest φ_j − 0.03 (every μ unjammed)"
 LOCAL = "value and σ from a straight line through log10 of the branch within ±0.005 of φ"
@@ -1306,6 +1453,14 @@ _TABLE1 = [
     Claim("T1f", "5", ("table1", "fig10"), "For μ ≳ 0.3 the coordination number at p_z is C ≈ 6 "
           "(hence C_1 = 6).", "C(p_z) for μ ≥ 0.3; σ as T1b", "constant_within",
           "every value ± 2σ inside 6 ± 0.25", "6.14, 5.91, 5.90", _t1_c6, LOAD),
+    Claim("T1g", "3.1, 4.2", ("table1", "fig04"), "Table 1's E_k/E_p(p_z) (falling 250× over μ) "
+          "and Fig. 4's base-lines E_k/E_a ≈ 0.034 (μ = 0) and 0.029 (μ = 1) describe the same "
+          "packings.", "the paper's E_k/E_p(p_z) over the base-line (E_k/E_a)_Fig.4 × E_a/E_p, "
+          "E_a/E_p at p_z from this run's loading scaled to the paper's rate and N "
+          "(E_a ∝ rate² L²)", "at_or_above_baseline",
+          f"each ratio ≥ 1/{PAPER_UNDERSHOOT_DEPTH:g} (a packing lies at or above its base-line, "
+          "an undershoot dips at most a few times below it); paper inconsistent below",
+          "77e-10 … 0.3e-10; 0.034, 0.029", _t1_ek_ep_baseline, ("loading_rate", "size")),
 ]
 
 _LOADING = [
@@ -1360,8 +1515,9 @@ _EVENTS = [
     Claim("F4e", "4.2, 4.3", ("fig04", "fig06"), "Events are followed by undershoots below the "
           "base-line for 0 < μ ≲ 0.3, not for μ = 0 and not for μ ≳ 0.3.",
           "events with an undershoot per μ at the zoom rate (event tables)",
-          "undershoots_by_mu", "at least one undershoot for 0 < μ < 0.3 and none for μ = 0 or "
-          "μ > 0.3 (no undershoot anywhere: not resolved)", "", _f4_undershoots,
+          "undershoots_by_mu", f"at least {UNDERSHOOT_SHARE:.0%} of the events of 0 < μ < 0.3 "
+          "followed by an undershoot (fails below that beyond 2 binomial σ) and none for μ = 0 "
+          "or μ > 0.3", "after each event", _f4_undershoots,
           ("zoom_rate", "slow_rates")),
     Claim("F4f", "4.2", ("fig04", "fig06"), "During events E_k/E_p rises by orders of "
           "magnitude over its base-line.", "median peak/base-line of the events at the zoom "
@@ -1416,8 +1572,11 @@ _DISTANCES = [
           "smaller than that of the normal ones.", "mean W2 normal over tangential at the "
           "largest μ, β0 and β1", "ratio_at_least", "ratio ≥ 2, β0 and β1", "", _f8_large_mu),
     Claim("F8d", "4.4", ("fig08",), "The bottleneck distance is 2–3 orders of magnitude smaller "
-          "than W2.", "median W2/bottleneck over all frame pairs at the zoom rate",
-          "ratio_at_least", "median ratio ≥ 100", "10² – 10³", _f8_bottleneck),
+          "than W2.", "median W2/bottleneck over all frame pairs at the zoom rate, and the "
+          "largest ratio the definitions allow, √(2(n_A + n_B)) for diagrams of n_A and n_B "
+          f"points, at N = {PAPER_N}", "ratio_at_least",
+          f"median ratio ≥ {PAPER_BOTTLENECK_RATIO:g}; paper inconsistent where the bound at "
+          f"N = {PAPER_N} is below {PAPER_BOTTLENECK_RATIO:g}", "10² – 10³", _f8_bottleneck),
     Claim("F9a", "4.4", ("fig09",), "Events in E_k/E_p are captured by peaks of W2β0_t.",
           "largest W2β0_t among the frame pairs overlapping each event (μ = 1e-4, 0.1) against "
           "the 90 % quantile of the pairs outside events", "peaks_coincide",
@@ -1446,8 +1605,9 @@ _WINDOW = [
           _win(_slope_mu(-1.3, -0.7), "F_t/mu", scaled=True, mu_min=0.1)),
     Claim("F10e", "5", ("fig10",), "For the smallest μ, F_t/μ decreases more slowly than 1/μ "
           "(many sliding contacts).", f"F_t/μ, {_W}, μ ≤ 0.01; {WIN_SIGMA}", "slope_between",
-          "log-log slope with its 2σ interval inside [−0.7, 0]", "slower than 1/μ",
-          _win(_slope_mu(-0.7, 0.0), "F_t/mu", mu_max=0.01)),
+          "log-log slope with its 2σ interval inside [−0.7, −0.1] (decreasing, slower than "
+          "1/μ: flat data fail as 1/μ does)", "slower than 1/μ",
+          _win(_slope_mu(-0.7, -0.1), "F_t/mu", mu_max=0.01)),
     Claim("F11a", "5", ("fig11",), "The normal-force networks change less from frame to frame "
           "as μ grows (W2β0_n).", f"W2β0_n, {_WS}; {WIN_SIGMA}", "falls_with_mu", FALL, "",
           _win(falls_with_mu, "W2b0_n", scaled=True, log=True)),
@@ -1535,8 +1695,12 @@ def evaluate(claim: Claim, data: RunData) -> tuple[Verdict, bool]:
         return Verdict(UNRESOLVED, "not computed", f"{type(err).__name__}: {err}"), False
 
 
-def claims_table(inputs: RunData, claims: Sequence[Claim] | None = None) -> pd.DataFrame:
-    """One row per claim (:data:`COLUMNS`)."""
+def claims_table(inputs: RunData, claims: Sequence[Claim] | None = None,
+                 commands: Mapping[str, tuple[str, str]] | None = None) -> pd.DataFrame:
+    """One row per claim (:data:`COLUMNS`); `commands`: per artefact (fig07, table1), the
+    command that recomputes its inputs and its predicted cost (workflow side:
+    `packings.workflow.notes.claim_commands`)."""
+    commands = commands or {}
     rows = []
     for c in CLAIMS if claims is None else claims:
         inputs.touched.clear()
@@ -1546,7 +1710,7 @@ def claims_table(inputs: RunData, claims: Sequence[Claim] | None = None) -> pd.D
         why = v.why.strip().rstrip(".")
         if v.verdict != HOLDS:
             notes = " ".join(inputs.notes[k] for k in c.needs if inputs.notes.get(k)) \
-                if explain else ""
+                if explain and v.verdict != PAPER_INCONSISTENT else ""
             lead = "Possible cause: " if v.verdict == FAILS else ""
             why = ". ".join(x for x in (why or "no reason recorded", lead + notes if notes
                                         else "") if x).rstrip(".") + "."
@@ -1556,6 +1720,8 @@ def claims_table(inputs: RunData, claims: Sequence[Claim] | None = None) -> pd.D
                      "statement": c.statement, "quantity": c.quantity,
                      "criterion": f"{c.function}: {c.criterion}", "paper": c.paper,
                      "run": v.value, "verdict": v.verdict, "why": why,
+                     "command": next((commands[f][0] for f in c.figures if f in commands), ""),
+                     "cost": next((commands[f][1] for f in c.figures if f in commands), ""),
                      "n_realisations": used})
     return pd.DataFrame(rows, columns=COLUMNS)
 
@@ -1576,18 +1742,21 @@ def claims_markdown(df: pd.DataFrame, config: Mapping | None = None) -> str:
                   f"{PAPER_N}, {PAPER_LOADING_RATE:g}, {PAPER_ZOOM_RATE:g}).", ""]
     lines += [f"{len(df)} claims: {int(counts.get(HOLDS, 0))} hold, "
               f"{int(counts.get(FAILS, 0))} fail, {int(counts.get(UNRESOLVED, 0))} not "
-              "resolved here.", "",
+              f"resolved here, {int(counts.get(PAPER_INCONSISTENT, 0))} paper inconsistent.", "",
               "Each criterion was written from the paper's words before it was run on a result "
-              "and decides on ±2σ of this run's own spread: σ of the frames of the pressure "
-              "window for window averages, the scatter of a loading branch about a local line "
-              "for values at fixed φ or at p_z, block medians of the quiet rows for base-lines "
-              "and levels, √n for counts (summed over the realisations). `n_realisations`: "
-              "the realisations a verdict rests on (1 where it reads one realisation's own "
-              "series; Table 1 and window averages are means over all). A slope or "
-              "level holds when its 2σ interval lies on the paper's side, fails when it lies "
-              "on the other side, and is not resolved here when it straddles the bound; "
-              "`why` gives the reason and, from the cost model (`packings estimate`), what the "
-              "paper's rate or size would cost.", ""]
+              "and decides on ±2σ, where ±2σ is a 95 % interval: for window averages the "
+              "standard error of the mean, seed to seed with ≥ 3 realisations, else from batch "
+              "means of the frames; the scatter of a loading branch about a local line for "
+              "values at fixed φ or at p_z; block medians of the quiet rows for base-lines and "
+              "levels; √n for counts (summed over the realisations). Slopes over μ are "
+              "unweighted fits. `n_realisations`: the realisations a verdict rests on (1 where "
+              "it reads one realisation's own series). A slope or level holds when its 2σ "
+              "interval lies on the paper's side, fails when it lies on the other side, and is "
+              "not resolved here when it straddles the bound; `paper inconsistent`: the "
+              "paper's statement contradicts its own definitions or numbers (`why` gives the "
+              "evidence). `why` also gives, from the cost model (`packings estimate`), what the "
+              "paper's rate or size would cost; `command` recomputes the claim's inputs and "
+              "`cost` is its predicted time on this preset.", ""]
     lines.append("| " + " | ".join(COLUMNS) + " |")
     lines.append("|" + "---|" * len(COLUMNS))
     for _, r in df.iterrows():

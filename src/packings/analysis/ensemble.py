@@ -55,27 +55,41 @@ def table1_ensemble(per_seed: Mapping[int, pd.DataFrame]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _pooled_se(g: pd.DataFrame, column: str) -> float:
+    """Standard error of the mean over realisations from each realisation's own error."""
+    if column not in g:
+        return np.nan
+    v = pd.to_numeric(g[column], errors="coerce").to_numpy(float)
+    return float(np.sqrt(np.sum(v ** 2)) / v.size) if v.size and np.isfinite(v).all() \
+        else np.nan
+
+
+WINDOW_COLUMNS = ["mu", "quantity", "mean", "std", "n", "scaled_mean", "scaled_std", "se",
+                  "scaled_se", "se_dof", "sd_seeds", "scaled_sd_seeds", "n_realisations"]
+
+
 def window_ensemble(per_seed: Mapping[int, pd.DataFrame]) -> pd.DataFrame:
     """Window averages over realisations, one row per (mu, quantity): `mean`, `scaled_mean`:
     mean over realisations of each window's mean; `std`, `scaled_std`: mean over realisations
-    of the frame-to-frame standard deviation inside a window (the paper's sigma); `sd_seeds`,
-    `scaled_sd_seeds`: seed-to-seed standard deviation of the window means (NaN for one
-    realisation); `n`: frames in all; `n_realisations`."""
+    of the frame-to-frame standard deviation inside a window (the paper's sigma); `se`,
+    `scaled_se`, `se_dof`: standard error of that mean from each window's batch means (pooled
+    over realisations); `sd_seeds`, `scaled_sd_seeds`: seed-to-seed standard deviation of the
+    window means (NaN for one realisation); `n`: frames in all; `n_realisations`."""
     tables = [df.assign(seed=int(s)) for s, df in per_seed.items() if len(df)]
-    cols = ["mu", "quantity", "mean", "std", "n", "scaled_mean", "scaled_std", "sd_seeds",
-            "scaled_sd_seeds", "n_realisations"]
     if not tables:
-        return pd.DataFrame(columns=cols)
+        return pd.DataFrame(columns=WINDOW_COLUMNS)
     df = pd.concat(tables, ignore_index=True)
     rows = []
     for (mu, quantity), g in df.groupby(["mu", "quantity"], sort=False):
+        dof = pd.to_numeric(g["se_dof"], errors="coerce").sum() if "se_dof" in g else 0
         rows.append({"mu": float(mu), "quantity": quantity, "mean": _mean(g["mean"]),
                      "std": _mean(g["std"]), "n": int(pd.to_numeric(g["n"]).sum()),
                      "scaled_mean": _mean(g["scaled_mean"]),
-                     "scaled_std": _mean(g["scaled_std"]), "sd_seeds": _sd(g["mean"]),
-                     "scaled_sd_seeds": _sd(g["scaled_mean"]),
+                     "scaled_std": _mean(g["scaled_std"]), "se": _pooled_se(g, "se"),
+                     "scaled_se": _pooled_se(g, "scaled_se"), "se_dof": int(dof),
+                     "sd_seeds": _sd(g["mean"]), "scaled_sd_seeds": _sd(g["scaled_mean"]),
                      "n_realisations": int(g["seed"].nunique())})
-    out = pd.DataFrame(rows, columns=cols)
+    out = pd.DataFrame(rows, columns=WINDOW_COLUMNS)
     return out.sort_values(["mu", "quantity"], kind="stable").reset_index(drop=True)
 
 

@@ -5,6 +5,7 @@ sentences (`RunData.notes`) and never the cost model itself."""
 from __future__ import annotations
 
 import copy
+import math
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -79,3 +80,73 @@ def paper_preset(path: str | Path) -> dict | None:
     except (OSError, ValueError, KeyError, ImportError) as err:
         del err
         return None
+
+
+# DEM and topology rules an artefact's inputs come from (figures registry keys)
+_RULES_OF_INPUT = {"table1": {"initial", "load"}, "load_series": {"initial", "load"},
+                   "load_measures": {"initial", "load", "topology_load"},
+                   "zoom_series": {"initial", "load", "zoom"},
+                   "zoom_events": {"initial", "load", "zoom"},
+                   "zoom_frames": {"initial", "load", "zoom"},
+                   "event_particles": {"initial", "load", "zoom"},
+                   "zoom_distances": {"initial", "load", "zoom", "topology_zoom"},
+                   "window": {"initial", "load", "zoom", "topology_zoom"}}
+
+
+def _wildcards(text: str) -> dict[str, float]:
+    out = {}
+    for part in text.split(","):
+        key, _, value = part.strip().partition("=")
+        if value:
+            out[key] = float(value)
+    return out
+
+
+def target_costs(config: Mapping, target: str) -> list:
+    """The cost model's rules (:func:`cost.rule_costs`) that `snakemake <target>` runs from
+    an empty results folder: the DEM and topology rules its figure's inputs come from, at the
+    zoom rate (Fig. 6: mu = 0.1 at every rate)."""
+    from packings.figures import FIGURES
+
+    spec = FIGURES.get(target, {})
+    keys = [*spec.get("needs", []), *spec.get("optional", [])]
+    rules = set().union(*(_RULES_OF_INPUT.get(k, set()) for k in keys)) if keys else set()
+    zr = float(config["zoom"]["strain_rate"])
+    picked = []
+    for c in cost.rule_costs(dict(config)):
+        if c.rule not in rules:
+            continue
+        wc = _wildcards(c.wildcards)
+        if target == "fig06":
+            if "mu" in wc and not math.isclose(wc["mu"], 0.1):
+                continue
+        elif "rate" in wc and not math.isclose(wc["rate"], zr):
+            continue
+        picked.append(c)
+    return picked
+
+
+def claim_commands(config: Mapping, preset_file: str | None = None,
+                   cores: int = 2) -> dict[str, tuple[str, str]]:
+    """Per artefact with claims: the Snakemake command that recomputes its inputs and the
+    cost model's time for it from an empty results folder on `cores` cores."""
+    lead = f"snakemake --cores {cores}" + (f" --configfile {preset_file}" if preset_file else "")
+    slots = max(1, cores // int(config.get("threads", 1)))
+    out = {}
+    from packings.figures import FIGURES
+
+    for target in FIGURES:
+        try:
+            seconds = cost._makespan(target_costs(config, target), slots)
+        except (KeyError, TypeError, ValueError):
+            continue
+        out[target] = (f"{lead} {target}", f"~{human_duration(seconds)}" if seconds > 0
+                       else "seconds")
+    return out
+
+
+def preset_file(config: Mapping, folder: str | Path = "workflow/presets") -> str | None:
+    """The preset file a command needs for this run (None for the default preset)."""
+    name = str(config.get("preset", "default"))
+    path = Path(folder) / f"{name}.yaml"
+    return None if name == "default" or not path.exists() else str(path)
