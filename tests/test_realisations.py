@@ -90,6 +90,35 @@ def test_estimates_cover_every_realisation():
            f"{cost.human_duration(cost.longest_chain(three))}" in text
 
 
+def test_extra_seeds_can_feed_only_the_windows():
+    """extra_seeds: windows: the first realisation runs everything; the others load to p_z
+    only and are zoomed at the zoom rate only, and are predicted cheaper; the first's rules
+    are those of a one-seed run (adding such seeds reruns nothing of it)."""
+    base = load_preset(SMOKE, base=ROOT / "config.yaml")
+    cfg = {**base, "seeds": [1, 2, 3], "extra_seeds": "windows"}
+    assert validate(cfg, SCHEMA)["extra_seeds"] == "windows"
+    with pytest.raises(ConfigError, match="extra_seeds"):
+        validate({**cfg, "extra_seeds": "some"}, SCHEMA)
+    runs = wf.seed_zoom_runs(cfg)
+    rate = wf.label(cfg["zoom"]["strain_rate"])
+    assert runs[1] == wf.zoom_runs(base) and len(runs[1]) > len(runs[2])
+    assert runs[2] == runs[3] == [(m, rate) for m in wf.mu_labels(cfg)]
+    first = wf.loading_scene(wf.rule_config(cfg, "load", 1), 0.1, "i.h5")
+    extra = wf.loading_scene(wf.rule_config(cfg, "load", 2), 0.1, "i.h5")
+    assert len(first["protocol"]) == 2 and len(extra["protocol"]) == 1
+    assert extra["protocol"][0]["until"] == {"pressure": cfg["loading"]["p_z"]}
+    one_seed = {**base, "seed": 1}
+    for kind in ("initial", "load", "zoom"):
+        assert wf.rule_config(cfg, kind, 1) == wf.rule_config(one_seed, kind)
+    inputs = wf.figure_inputs(cfg, "results/smoke")
+    assert all("/seed1/" in p or f"rate{rate}_" in p for p in inputs["fig06"]["zoom_series"])
+    assert any("/seed3/" in p for p in inputs["fig04"]["zoom_series"])
+    costs = cost.rule_costs(cfg, use_pilot=False)
+    load = {c.seed: c.seconds for c in costs if c.rule == "load" and c.wildcards == "mu=0.1"}
+    assert load[2] == load[3] < load[1]
+    assert sum(c.rule == "zoom" and c.seed == 2 for c in costs) == len(wf.mu_labels(cfg))
+
+
 def test_table1_over_realisations_is_mean_and_seed_sd():
     per = {s: pd.DataFrame({"mu": [0.0, 0.1], "phi_j": [0.64 + d, 0.61 + d],
                             "ref_phi_j": [0.652, 0.614]})

@@ -115,9 +115,9 @@ rule event_counts:
     """Events and undershoots of every zoom window, per realisation and summed over them."""
     input:
         summaries=[f"{RESULTS}/seed{s}/analysis/zoom_mu{m}_rate{r}_event_summary.csv"
-                   for s in SEEDS for m, r in ZOOM_RUNS],
+                   for s, m, r in SEED_ZOOM_RUNS],
         series=[f"{RESULTS}/seed{s}/analysis/zoom_mu{m}_rate{r}_series.csv"
-                for s in SEEDS for m, r in ZOOM_RUNS],
+                for s, m, r in SEED_ZOOM_RUNS],
     output:
         f"{RESULTS}/analysis/event_counts.csv",
     log:
@@ -125,7 +125,7 @@ rule event_counts:
     localrule: True
     params:
         kind="event_counts",
-        runs=[(s, float(m), float(r)) for s in SEEDS for m, r in ZOOM_RUNS],
+        runs=[(s, float(m), float(r)) for s, m, r in SEED_ZOOM_RUNS],
     script:
         "../scripts/analysis.py"
 

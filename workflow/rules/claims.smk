@@ -3,7 +3,7 @@ from packings.analysis import claims as claims_lib
 
 CLAIM_FIGURES = [name for name in FIGURES if claims_lib.claim_ids(name)] + ["table1"]
 CLAIM_KEYS = ("preset", "seed", "threads", "particles", "material", "contact", "background",
-              "time_step", "preparation", "mu", "loading", "zoom", "events")
+              "time_step", "preparation", "mu", "loading", "zoom", "events", "extra_seeds")
 
 
 rule claims:

@@ -6,6 +6,10 @@ SEEDS = wf.seeds(config)
 MUS = wf.mu_labels(config)
 ZOOM_RATE = wf.label(config["zoom"]["strain_rate"])
 ZOOM_RUNS = wf.zoom_runs(config)
+# each realisation's zoom runs (extra seeds may run the zoom rate only: extra_seeds)
+SEED_ZOOM_RUNS = [
+    (s, m, r) for s, runs in wf.seed_zoom_runs(config).items() for m, r in runs
+]
 THREADS = int(config["threads"])
 N_PARTICLES = int(config["particles"]["count"])
 SIM_MEM_MB = wf.sim_mem_mb(N_PARTICLES)

@@ -33,7 +33,7 @@ import pandas as pd
 from scipy import stats
 
 from packings.analysis.uncertainty import MIN_SEEDS, decision_sigma
-from packings.layout import mu_labels, realisation_dir, seeds, zoom_runs
+from packings.layout import mu_labels, realisation, realisation_dir, seeds, zoom_runs
 
 HOLDS, FAILS, UNRESOLVED = "holds", "fails", "not resolved here"
 PAPER_INCONSISTENT = "paper inconsistent"  # the paper's statement contradicts its definitions
@@ -642,7 +642,8 @@ def input_paths(config: Mapping, results: str | Path) -> dict[str, list[str]]:
     out = {"table1": [f"{a}/table1.csv"], "window": [f"{a}/window_averages.csv"],
            "event_counts": [f"{a}/event_counts.csv"]}
     for seed in seeds(config):
-        for kind, paths in _seed_paths(config, realisation_dir(results, seed)).items():
+        for kind, paths in _seed_paths(realisation(config, seed),
+                                       realisation_dir(results, seed)).items():
             out.setdefault(kind, []).extend(paths)
     return out
 
@@ -681,7 +682,7 @@ def load_inputs(config: Mapping, results: str | Path, notes: Mapping | None = No
     per-run tables at the top, each realisation's in `per_seed`."""
     listed = seeds(config)
     data = RunData(config=dict(config), notes=dict(notes or {}))
-    _load_realisation(config, realisation_dir(results, listed[0]), data)
+    _load_realisation(realisation(config, listed[0]), realisation_dir(results, listed[0]), data)
     data.table1 = _read(f"{results}/analysis/table1.csv")
     data.window = _read(f"{results}/analysis/window_averages.csv")
     data.event_counts = _read(f"{results}/analysis/event_counts.csv")
@@ -689,7 +690,8 @@ def load_inputs(config: Mapping, results: str | Path, notes: Mapping | None = No
     # over every realisation) do not count as reading the first alone
     per_seed = {listed[0]: replace(data, per_seed={}, touched=set())}
     for seed in listed[1:]:
-        per_seed[seed] = _load_realisation(config, realisation_dir(results, seed),
+        per_seed[seed] = _load_realisation(realisation(config, seed),
+                                           realisation_dir(results, seed),
                                            RunData(config=dict(config)))
     data.per_seed = per_seed
     data.touched.clear()

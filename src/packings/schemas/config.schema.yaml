@@ -25,6 +25,15 @@ properties:
       independent realisations: one initial packing and every run after it per seed, under
       results/<preset>/seed<S>/, combined in results/<preset>/{analysis,tables,figures,claims};
       replaces `seed` when given (`--config 'seeds=[1,2,3]'`)
+  extra_seeds:
+    type: string
+    enum: [full, windows]
+    default: full
+    description: >-
+      what the realisations after the first compute: `full` every run; `windows` only what
+      the zoom windows at the zoom rate need (the loading stops at p_z, no extra rates), so
+      that Table 1 at p_z, event counts, undershoots and window averages are over every seed
+      while the loading branches above p_z and Fig. 6's rates come from the first
   threads:
     type: integer
     minimum: 1

@@ -8,7 +8,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from packings.layout import label, mu_labels, realisation, realisation_dir, seeds, zoom_runs
+from packings.layout import (label, mu_labels, realisation, realisation_dir, seed_zoom_runs,
+                             seeds, windows_only, zoom_runs)
 
 
 def _physics(config: dict, mu: float) -> dict:
@@ -49,17 +50,21 @@ def initial_scene(config: dict) -> dict:
 
 
 def loading_scene(config: dict, mu: float, initial_run: str | Path) -> dict:
-    """Compression from phi0 through p_z (an exact frame there) up to phi_max, from the
+    """Compression from phi0 through p_z (an exact frame there) up to phi_max (to p_z only in a
+    realisation that feeds only the zoom windows), from the
     prepared packing exactly as prepared (frame 0 of the initial run: a quenched start is at
     rest to the last bit)."""
     load = config["loading"]
+    protocol = [
+        {"strain_rate": float(load["strain_rate"]), "until": {"pressure": float(load["p_z"])}},
+        {"strain_rate": float(load["strain_rate"]), "until": {"phi": float(load["phi_max"])}},
+    ]
+    if windows_only(config):  # a realisation that feeds only the zoom windows stops at p_z
+        protocol = protocol[:1]
     return {
         "initial": {"restart": str(initial_run), "frame": 0},
         **_physics(config, mu),
-        "protocol": [
-            {"strain_rate": float(load["strain_rate"]), "until": {"pressure": float(load["p_z"])}},
-            {"strain_rate": float(load["strain_rate"]), "until": {"phi": float(load["phi_max"])}},
-        ],
+        "protocol": protocol,
         "output": {"series_every": {"strain": float(load["series_every_strain"])},
                    "frames_every": {"strain": float(load["frames_every_strain"])},
                    "checkpoint_every_s": float(config["checkpoint_every_s"])},
@@ -140,7 +145,8 @@ def rate_order(rates: list[str]) -> list[str]:
 
 
 __all__ = ["label", "seeds", "realisation", "realisation_dir", "mu_labels", "initial_scene",
-           "loading_scene", "zoom_scene", "zoom_runs", "pz_frame", "run_in_start", "rate_order"]
+           "loading_scene", "zoom_scene", "zoom_runs", "seed_zoom_runs", "windows_only",
+           "pz_frame", "run_in_start", "rate_order"]
 
 
 def sim_mem_mb(n_particles: int) -> int:
@@ -153,8 +159,10 @@ def figure_inputs(config: dict, results: str) -> dict[str, dict[str, list[str]]]
     per-run tables of every realisation (seed-major), the ensemble's window averages."""
     mus = mu_labels(config)
     zoom_rate = label(config["zoom"]["strain_rate"])
-    runs = zoom_runs(config)
+    runs = zoom_runs(config)  # the first realisation's: every run
+    per_seed = seed_zoom_runs(config)
     dirs = [realisation_dir(results, s) for s in seeds(config)]
+    runs_of = dict(zip(dirs, per_seed.values(), strict=True))
 
     def pick(values):
         return [m for m in mus if any(math.isclose(float(m), float(x)) for x in values)]
@@ -164,7 +172,7 @@ def figure_inputs(config: dict, results: str) -> dict[str, dict[str, list[str]]]
 
     def zoom(values, rates=(zoom_rate,), what="series"):
         return [f"{d}/analysis/zoom_mu{m}_rate{r}_{what}.csv"
-                for d in dirs for m in pick(values) for r in rates if (m, r) in runs]
+                for d in dirs for m in pick(values) for r in rates if (m, r) in runs_of[d]]
 
     all_mu = [float(m) for m in mus]
     has01 = bool(pick([0.1]))
@@ -195,9 +203,9 @@ _RULE_KEYS = {
     "initial": ("seed", "threads", "particles", "material", "contact", "background", "time_step",
                 "preparation", "checkpoint_every_s"),
     "load": ("seed", "threads", "particles", "material", "contact", "background", "time_step",
-             "preparation", "checkpoint_every_s", "loading"),
+             "preparation", "checkpoint_every_s", "loading", "scope"),
     "zoom": ("seed", "threads", "particles", "material", "contact", "background", "time_step",
-             "preparation", "checkpoint_every_s", "loading", "zoom"),
+             "preparation", "checkpoint_every_s", "loading", "zoom", "scope"),
     "topology": ("topology",),
     "figure": ("preset", "mu", "loading", "zoom"),
     "accuracy": ("accuracy", "loading", "time_step", "particles", "topology", "preset", "mu",

@@ -94,8 +94,9 @@ def rule_costs(config: dict, use_pilot: bool = True) -> list[RuleCost]:
     hardware like this machine's (DEM rules), else from the reference constants above."""
     from dataclasses import replace
 
-    one = _model_costs(config)
-    costs = [replace(c, seed=seed) for seed in wf.seeds(config) for c in one]
+    full = {(c.rule, c.wildcards): c.seconds for c in _model_costs(config)}
+    costs = [replace(c, seed=seed) for seed in wf.seeds(config)
+             for c in _model_costs(wf.realisation(config, seed))]
     pilot = _pilot(config) if use_pilot else None
     if pilot is None:
         return costs
@@ -105,7 +106,11 @@ def rule_costs(config: dict, use_pilot: bool = True) -> list[RuleCost]:
     for c in costs:
         name = _dem_rule_name(c)
         if name in hours:
-            c.seconds = 3600.0 * float(hours[name])
+            # the pilot times the full rule; a realisation that does less (extra_seeds:
+            # windows loads to p_z only) takes the model's share of it
+            share = c.seconds / full[(c.rule, c.wildcards)] if full.get((c.rule, c.wildcards)) \
+                else 1.0
+            c.seconds = 3600.0 * float(hours[name]) * share
     return costs
 
 
@@ -136,6 +141,13 @@ def _dem_rule_name(c: RuleCost) -> str:
     return ""
 
 
+def _phi_pz(mu: float) -> float:
+    from packings.analysis.tables import reference_table1
+
+    ref = reference_table1()
+    return float(np.interp(mu, ref["mu"].to_numpy(float), ref["phi_pz"].to_numpy(float)))
+
+
 def _model_costs(config: dict) -> list[RuleCost]:
     n = int(config["particles"]["count"])
     dt = time_step(config)
@@ -152,11 +164,14 @@ def _model_costs(config: dict) -> list[RuleCost]:
         steps += int(float(prep.get("relax_max_duration", 1e4)) / dt)
     out.append(RuleCost("initial", "", steps, n * steps, 1,
                         _sim_seconds(n, steps, False, threads, 1, 1, "initial") + extra))
-    strain = math.log(load["phi_max"] / prep["phi0"]) / 3.0
-    steps = int(strain / (load["strain_rate"] * dt))
-    frames = int(strain / load["frames_every_strain"]) + 2
-    rows = int(strain / load["series_every_strain"]) + 2
     for mu in config["mu"]:
+        # to phi_max, or to p_z where the realisation feeds only the windows (phi(p_z) from
+        # the paper's Table 1)
+        phi_end = _phi_pz(float(mu)) if wf.windows_only(config) else load["phi_max"]
+        strain = math.log(phi_end / prep["phi0"]) / 3.0
+        steps = int(strain / (load["strain_rate"] * dt))
+        frames = int(strain / load["frames_every_strain"]) + 2
+        rows = int(strain / load["series_every_strain"]) + 2
         out.append(RuleCost("load", f"mu={wf.label(mu)}", steps, n * steps, frames,
                             _sim_seconds(n, steps, mu > 0, threads, frames, rows)))
         out.append(RuleCost("topology_load", f"mu={wf.label(mu)}", 0, 0, frames,
