@@ -395,8 +395,10 @@ def _write_zoom(a: Path, rng, config, effect: bool):
             _zoom_measures(frames, mu).to_csv(f"{stem}_measures.csv", index=False)
     lost = 150 if effect else 25
     pd.DataFrame({"x": [0.1, 0.2], "y": 0.0, "z": 0.0, "d": 1.0, "gained": [True, False],
-                  "lost": [False, True], "frame_a": 3, "frame_b": 9, "contacts_gained": 25,
-                  "contacts_lost": lost}).to_csv(a / "event_particles.csv", index=False)
+                  "lost": [False, True], "frame_a": 3, "frame_b": 9, "contacts_gained": 40,
+                  "contacts_lost": 45, "frame_peak": 4, "contacts_gained_rearrangement": 25,
+                  "contacts_lost_rearrangement": lost}).to_csv(a / "event_particles.csv",
+                                                               index=False)
 
 
 # relative batch-means error of each window mean (the default run's medians)
@@ -644,3 +646,17 @@ def test_event_counts_are_summed_over_realisations_and_say_how_many(config, synt
     assert both.loc["F4b", "n_realisations"] == 2
     per_run = both[both["n_realisations"] == 1]
     assert len(per_run) and set(both["n_realisations"]) == {1, 2}
+
+
+def test_a_window_without_a_plateau_gives_no_base_line(config, synthetic):
+    """A zoom window whose quiet E_k/E_p still decays (2 decades from its first half to its
+    second) is left out of the base-line fits, and the claim says so."""
+    data = C.load_inputs(config, synthetic)
+    s = data.run(0.1, 1e-5)["series"].copy()
+    s["ek_ep"] = s["ek_ep"] * np.logspace(2, -2, len(s))
+    data.zoom[(0.1, 1e-5)] = {**data.run(0.1, 1e-5), "series": s}
+    v = C._f6_baseline(data)
+    assert "1e-05: " in v.value and "no plateau" in v.value.split("1e-05: ")[1].split(",")[0]
+    assert "3 points" in v.value and v.verdict != C.FAILS  # fitted on the other three rates
+    assert abs(C._drift(data.run(0.1, 1e-5))) > C.PLATEAU_DRIFT
+    assert abs(C._drift(data.run(0.1, 1e-6))) < C.PLATEAU_DRIFT

@@ -145,3 +145,31 @@ def test_params_come_from_the_preset_schema():
     assert prm == EventParams()
     with pytest.raises(TypeError):
         EventParams.from_config({"threshold": 10, "unknown": 1})
+
+
+def test_event_particles_count_the_rearrangement_apart_from_the_decay(monkeypatch):
+    """Frame A before the largest event, the first frame after its peak, frame B after its
+    end: contacts lost in the rearrangement (A -> peak) are not hidden by those regained while
+    the decay recompresses (A -> B)."""
+    import packings.io
+    from packings.analysis.events import event_particles, peak_frame
+
+    n = 6
+    ring = [(0, 1), (1, 2), (2, 3), (3, 4), (4, 5)]
+    contacts = {0: ring, 1: ring, 2: ring[:2], 3: ring[:2], 4: ring[:2] + [(3, 5), (2, 4)]}
+
+    def frame(k):
+        i, j = (np.array(c, dtype=int) for c in zip(*contacts[k], strict=True))
+        return {"x": np.zeros((n, 3)), "d": np.ones(n), "contacts": {"i": i, "j": j}}
+
+    monkeypatch.setattr(packings.io, "iter_frames", lambda run, ks: (frame(k) for k in ks))
+    frames = pd.DataFrame({"frame": range(5), "strain": [0.0, 1.0, 2.0, 3.0, 4.0],
+                           "step": range(5)})
+    events = pd.DataFrame([{"kind": "event", "jump": 50.0, "strain_start": 1.2,
+                            "strain_peak": 1.6, "strain_end": 3.5}])
+    assert peak_frame(frames, events) == 2
+    ep = event_particles("run.h5", frames, events)
+    row = ep.iloc[0]
+    assert (row["frame_a"], row["frame_peak"], row["frame_b"]) == (1, 2, 4)
+    assert (row["contacts_lost_rearrangement"], row["contacts_gained_rearrangement"]) == (3, 0)
+    assert (row["contacts_lost"], row["contacts_gained"]) == (3, 2)

@@ -771,9 +771,14 @@ def _counts(tables: Mapping) -> tuple[float, float]:
     return float(len(ev)), float(nu)
 
 
+DECAY_DECADES = 1.0  # t_r is fitted over the first decade of every decay, whatever the rate
+
+
 def _decay_times(tables: Mapping, factor: float = 2.0, min_rows: int = 3) -> list[float]:
     """Exponential decay times t_r of E_k/E_p after each complete event: a fit of ln E_k/E_p
-    against t from the peak to where the ratio first falls below `factor` x the base-line."""
+    against t from the peak over the first :data:`DECAY_DECADES` of the decay, stopping
+    earlier where the ratio comes within `factor` of the base-line (so that the fit window is
+    the same share of every decay and never reaches the base-line's flattening)."""
     s = tables.get("series")
     ev = _events(tables)
     if s is None or not len(ev) or "t" not in s or "ek_ep" not in s:
@@ -785,12 +790,15 @@ def _decay_times(tables: Mapping, factor: float = 2.0, min_rows: int = 3) -> lis
             continue
         a, b = int(e["peak"]), min(int(e["end"]), len(s))
         base = float(e.get("base", math.nan))
-        seg = slice(a, b)
-        rr, tt = r[seg], t[seg]
+        rr, tt = r[a:b], t[a:b]
+        if not rr.size or not np.isfinite(rr[0]):
+            continue
+        floor = rr[0] / 10 ** DECAY_DECADES
         if math.isfinite(base) and base > 0:
-            below = np.flatnonzero(~(rr > factor * base))
-            stop = below[0] if below.size else rr.size
-            rr, tt = rr[:stop], tt[:stop]
+            floor = max(floor, factor * base)
+        below = np.flatnonzero(~(rr > floor))
+        stop = below[0] if below.size else rr.size
+        rr, tt = rr[:stop], tt[:stop]
         ok = np.isfinite(rr) & (rr > 0)
         if ok.sum() < min_rows:
             continue
@@ -798,6 +806,21 @@ def _decay_times(tables: Mapping, factor: float = 2.0, min_rows: int = 3) -> lis
         if slope < 0:
             out.append(-1.0 / float(slope))
     return out
+
+
+PLATEAU_DRIFT = 0.3  # decades between a window's halves beyond which it has no base-line
+
+
+def _drift(tables: Mapping) -> float:
+    """Decades from the median log10 E_k/E_p of the quiet rows of the window's first half to
+    that of its second half (:func:`packings.analysis.events.settling`)."""
+    from packings.analysis.events import settling
+
+    s, ev = tables.get("series"), tables.get("events")
+    if s is None or not {"strain", "ek_ep"} <= set(s.columns):
+        return math.nan
+    return float(settling(s, ev if ev is not None else pd.DataFrame(
+        columns=["kind", "start", "end"]))["drift"])
 
 
 def _local(x, y, x0: float, half: float, log: bool = True, min_rows: int = 4
@@ -1101,7 +1124,8 @@ def _f4_mu1(d: RunData) -> Verdict:
     return _at(f"{n:g} events in {k} realisations, per window: ", v) if k > 1 else v
 
 
-def _baselines(d: RunData, column: str, log: bool = True, positive: bool = False):
+def _baselines(d: RunData, column: str, log: bool = True, positive: bool = False
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     rows = [(mu, *_baseline(t, column, log)) for mu, t in d.runs_at()
             if (mu > 0 or not positive) and t.get("series") is not None]
     if not rows:
@@ -1113,7 +1137,13 @@ def _baselines(d: RunData, column: str, log: bool = True, positive: bool = False
 
 
 def _f4_baseline(d: RunData) -> Verdict:
-    return falls_with_mu(*_baselines(d, "ek_ep"), log=True)
+    mu, v, s = _baselines(d, "ek_ep")
+    drift = np.array([_drift(d.run(m)) for m in mu])
+    flat = ~(np.abs(drift) > PLATEAU_DRIFT)
+    left = [f"{_mu_text(m)} (drift {x:+.2g} decades)" for m, x in zip(mu[~flat], drift[~flat],
+                                                                      strict=True)]
+    v = falls_with_mu(mu[flat], v[flat], s[flat], log=True)
+    return _at(f"without a plateau: mu = {', '.join(left)}; ", v) if left else v
 
 
 def _f4_ek_ea(d: RunData) -> Verdict:
@@ -1148,6 +1178,12 @@ def _f4_jumps(d: RunData) -> Verdict:
 
 def _f5_lost(d: RunData) -> Verdict:
     ep = d.event_particles
+    cols = ["contacts_gained_rearrangement", "contacts_lost_rearrangement"]
+    if ep is not None and len(ep) and set(cols) <= set(ep.columns):
+        gained, lost = (float(ep[c].iloc[0]) for c in cols)
+        return _at(f"lost / gained from frame {int(ep['frame_a'].iloc[0])} before the largest "
+                   f"event to frame {int(ep['frame_peak'].iloc[0])} after its peak: ",
+                   ratio_at_least(lost, gained, 3))
     if ep is not None and len(ep) and {"contacts_gained", "contacts_lost"} <= set(ep.columns):
         gained, lost = float(ep["contacts_gained"].iloc[0]), float(ep["contacts_lost"].iloc[0])
         return _at("lost / gained across the largest event: ", ratio_at_least(lost, gained, 3))
@@ -1188,8 +1224,13 @@ def _rates01(d: RunData) -> list[float]:
 def _f6_baseline(d: RunData) -> Verdict:
     rates = _rates01(d)
     b = np.array([_baseline(d.run(0.1, r), "ek_ep") for r in rates])
-    text = ", ".join(f"{r:g}: {_g(v)}" for r, v in zip(rates, b[:, 0], strict=True))
-    return _at(f"base-lines ({text}); ", power_law_slope(rates, b[:, 0], 2.0, 0.3, b[:, 1]))
+    drift = np.array([_drift(d.run(0.1, r)) for r in rates])
+    flat = np.abs(drift) <= PLATEAU_DRIFT
+    text = ", ".join(f"{r:g}: {_g(v)}" + ("" if f else f" (no plateau: drift {x:+.2g} decades)")
+                     for r, v, f, x in zip(rates, b[:, 0], flat, drift, strict=True))
+    rates = np.asarray(rates, dtype=float)
+    return _at(f"base-lines ({text}); ", power_law_slope(rates[flat], b[flat, 0], 2.0, 0.3,
+                                                          b[flat, 1]))
 
 
 def _f6_decay(d: RunData) -> Verdict:
@@ -1507,8 +1548,8 @@ _EVENTS = [
           "events for μ = 1 at the zoom rate", "count_between", "1 to 2 events", "1",
           _f4_mu1),
     Claim("F4c", "4.2", ("fig04",), "The base-line of E_k/E_p falls as μ grows.",
-          "median E_k/E_p of the quiet rows per μ; σ = spread of 8 block medians / √8",
-          "falls_with_mu", FALL, "", _f4_baseline),
+          "median E_k/E_p of the quiet rows per μ whose window has a plateau (as F6a); σ = "
+          "spread of 8 block medians / √8", "falls_with_mu", FALL, "", _f4_baseline),
     Claim("F4d", "2.1.4, 4.2", ("fig04",), "The base-line E_k/E_a is small: about 0.034 for "
           "μ = 0 and 0.029 for μ = 1 (N = 4096).", "median E_k/E_a of the quiet rows for μ = 0 "
           "and 1 × (N/4096)^(2/3) (E_a ∝ L², E_k/E_a ∝ N^(-2/3)); σ as F4c", "within_factor",
@@ -1525,20 +1566,24 @@ _EVENTS = [
           "magnitude over its base-line.", "median peak/base-line of the events at the zoom "
           "rate", "ratio_at_least", "median jump ≥ 100", "orders of magnitude", _f4_jumps),
     Claim("F5a", "4.2", ("fig05",), "An event loses many more contacts than it gains.",
-          "contacts lost and gained from before to after the largest μ = 0.1 event "
+          "contacts lost and gained in the largest μ = 0.1 event's rearrangement: from the "
+          "frame before its start to the first after its peak, before the decay recompresses "
           "(event_particles.csv)", "ratio_at_least", "lost ≥ 3 × gained",
           "≈ 150 lost, ≈ 25 gained", _f5_lost),
     Claim("F5b", "4.2", ("fig05",), "During the smooth parts of loading contacts are slowly "
           "formed.", "gained − lost per frame outside every episode, μ = 0.1",
           "positive_mean", "mean net gain above 0 beyond 2 standard errors", "", _f5_quiet_gain),
     Claim("F6a", "4.2", ("fig06",), "Along the base-line E_k/E_p ∝ (strain rate)².",
-          "base-line E_k/E_p of μ = 0.1 per zoom rate; σ as F4c", "power_law_slope",
+          "base-line E_k/E_p of μ = 0.1 per zoom rate, for the windows with a plateau (quiet "
+          f"E_k/E_p drifting at most {PLATEAU_DRIFT:g} decades from the window's first half to "
+          "its second); σ as F4c", "power_law_slope",
           "log-log slope against the rate with its 2σ interval inside 2 ± 0.3", "slope 2",
           _f6_baseline, ("slow_rates", "size")),
     Claim("F6b", "4.2", ("fig06",), "The decay after an event is exponential in time with a "
           "relaxation time t_r independent of the strain rate.",
-          "median t_r of μ = 0.1 per rate (fit of ln E_k/E_p against t from the peak to 2× the "
-          "base-line); σ = event-to-event spread / √n", "power_law_slope",
+          "median t_r of μ = 0.1 per rate (fit of ln E_k/E_p against t over the first "
+          f"{DECAY_DECADES:g} decade(s) of each decay, at most to 2× the base-line); "
+          "σ = event-to-event spread / √n", "power_law_slope",
           "log-log slope of t_r against the rate with its 2σ interval inside 0 ± 0.3 "
           "(a strain-set decay gives −1)", "t_r independent of rate", _f6_decay,
           ("slow_rates", "size")),

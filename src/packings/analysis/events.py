@@ -273,6 +273,18 @@ def event_frames(frames: pd.DataFrame, events: pd.DataFrame) -> tuple[int, int] 
     return largest_event_frames(frames)
 
 
+def peak_frame(frames: pd.DataFrame, events: pd.DataFrame) -> int | None:
+    """The first frame at or after the peak of the largest event: with the frame before its
+    start it brackets the rearrangement alone, before the decay recompresses the packing."""
+    ev = events[events["kind"] == "event"] if len(events) and "kind" in events else events
+    if not len(ev) or len(frames) < 2 or "strain_peak" not in ev:
+        return None
+    e = ev.loc[ev["jump"].astype(float).idxmax()]
+    strain = frames["strain"].to_numpy(float)
+    k = min(int(np.searchsorted(strain, float(e["strain_peak"]), side="left")), len(frames) - 1)
+    return int(frames["frame"].iloc[k])
+
+
 def largest_event_frames(frames: pd.DataFrame) -> tuple[int, int] | None:
     """Frames (a, b) around the largest event: the consecutive pair with most lost contacts."""
     if len(frames) < 2 or frames["lost"].max() <= 0:
@@ -286,28 +298,39 @@ def largest_event_frames(frames: pd.DataFrame) -> tuple[int, int] | None:
 def event_particles(run, frames: pd.DataFrame, events: pd.DataFrame | None = None
                     ) -> pd.DataFrame:
     """Positions and gained/lost flags of the particles from frame A before to frame B after
-    the largest event (Fig. 5b), with the contacts gained and lost between A and B."""
+    the largest event (Fig. 5b), with the contacts gained and lost between A and B, and
+    between A and the first frame after the event's peak (`frame_peak`: the rearrangement
+    alone, `contacts_gained_rearrangement`, `contacts_lost_rearrangement`)."""
     from packings.analysis.contacts import contact_changes, particles_changing
     from packings.io import iter_frames
 
     cols = ["x", "y", "z", "d", "gained", "lost", "frame_a", "frame_b", "contacts_gained",
-            "contacts_lost"]
-    pair = event_frames(frames, events if events is not None else pd.DataFrame())
+            "contacts_lost", "frame_peak", "contacts_gained_rearrangement",
+            "contacts_lost_rearrangement"]
+    events = events if events is not None else pd.DataFrame()
+    pair = event_frames(frames, events)
     if pair is None:
         return pd.DataFrame(columns=cols)
-    fa, fb = iter_frames(run, pair)
+    peak = peak_frame(frames, events)
+    peak = peak if peak is not None and pair[0] < peak <= pair[1] else pair[1]
+    wanted = sorted({pair[0], peak, pair[1]})
+    got = dict(zip(wanted, iter_frames(run, wanted), strict=True))
+    fa, fp, fb = got[pair[0]], got[peak], got[pair[1]]
     n = fa["x"].shape[0]
-    ca, cb = fa["contacts"], fb["contacts"]
+    ca, cp, cb = fa["contacts"], fp["contacts"], fb["contacts"]
     gain, lose = particles_changing(ca["i"], ca["j"], cb["i"], cb["j"], n)
     gained, lost = contact_changes(ca["i"], ca["j"], cb["i"], cb["j"], n)
+    gained_r, lost_r = contact_changes(ca["i"], ca["j"], cp["i"], cp["j"], n)
     x = fb["x"]
     return pd.DataFrame({"x": x[:, 0], "y": x[:, 1], "z": x[:, 2], "d": fb["d"], "gained": gain,
                          "lost": lose, "frame_a": pair[0], "frame_b": pair[1],
-                         "contacts_gained": gained, "contacts_lost": lost})
+                         "contacts_gained": gained, "contacts_lost": lost, "frame_peak": peak,
+                         "contacts_gained_rearrangement": gained_r,
+                         "contacts_lost_rearrangement": lost_r})[cols]
 
 
 __all__ = ["EventParams", "detect_events", "events_of_series", "event_summary", "event_frames",
-           "event_particles", "quiet_baseline"]
+           "peak_frame", "event_particles", "quiet_baseline"]
 
 
 def settling(series: pd.DataFrame, events: pd.DataFrame, factor: float = 2.0,
