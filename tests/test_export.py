@@ -133,11 +133,13 @@ def test_extxyz_trajectory_read_by_ovito(run, tmp_path):
 
 
 def _readme_python_block(containing: str) -> str:
-    """The README's ```python block that contains `containing`."""
-    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    """The ```python block of the user docs (README.md, docs/viewers.md) that contains
+    `containing`."""
+    root = Path(__file__).resolve().parents[1]
+    text = "".join((root / f).read_text() for f in ("README.md", "docs/viewers.md"))
     blocks = re.findall(r"```python\n(.*?)```", text, flags=re.DOTALL)
     matching = [b for b in blocks if containing in b]
-    assert len(matching) == 1, f"README.md: {len(matching)} python blocks with {containing!r}"
+    assert len(matching) == 1, f"docs: {len(matching)} python blocks with {containing!r}"
     return matching[0]
 
 
