@@ -175,15 +175,20 @@ def _bottleneck_run(points: int, ratio: float, n: int = 1000):
     return d
 
 
+def _bottleneck(data):
+    claim = next(c for c in C.CLAIMS if c.id == "F8d")
+    return claim.compute(data)
+
+
 def test_the_bottleneck_claim_is_paper_inconsistent_where_the_definitions_bound_the_ratio():
     """W2/bottleneck <= sqrt(2 (n_A + n_B)): diagrams of 150 points at N = 1000 allow at most
     sqrt(4 x 150 x 4.1) = 50 at the paper's N, short of the paper's 100."""
-    v = C._f8_bottleneck(_bottleneck_run(150, 8.0))
+    v = _bottleneck(_bottleneck_run(150, 8.0))
     assert v.verdict == C.PAPER_INCONSISTENT
     assert "4096" in v.why and "cannot occur" in v.why
-    assert C._f8_bottleneck(_bottleneck_run(30000, 300.0)).verdict == C.HOLDS
-    assert C._f8_bottleneck(_bottleneck_run(30000, 5.0)).verdict == C.FAILS
-    broken = C._f8_bottleneck(_bottleneck_run(150, 40.0))  # above sqrt(600) = 24.5
+    assert _bottleneck(_bottleneck_run(30000, 300.0)).verdict == C.HOLDS
+    assert _bottleneck(_bottleneck_run(30000, 5.0)).verdict == C.FAILS
+    broken = _bottleneck(_bottleneck_run(150, 40.0))  # above sqrt(600) = 24.5
     assert broken.verdict == C.FAILS and "wrong" in broken.why
 
 
@@ -655,8 +660,29 @@ def test_a_window_without_a_plateau_gives_no_base_line(config, synthetic):
     s = data.run(0.1, 1e-5)["series"].copy()
     s["ek_ep"] = s["ek_ep"] * np.logspace(2, -2, len(s))
     data.zoom[(0.1, 1e-5)] = {**data.run(0.1, 1e-5), "series": s}
-    v = C._f6_baseline(data)
+    v = next(c for c in C.CLAIMS if c.id == "F6a").compute(data)
     assert "1e-05: " in v.value and "no plateau" in v.value.split("1e-05: ")[1].split(",")[0]
     assert "3 points" in v.value and v.verdict != C.FAILS  # fitted on the other three rates
     assert abs(C._drift(data.run(0.1, 1e-5))) > C.PLATEAU_DRIFT
     assert abs(C._drift(data.run(0.1, 1e-6))) < C.PLATEAU_DRIFT
+
+
+def test_the_registry_is_data_and_names_a_bad_entry(tmp_path):
+    """claims.yaml declares every claim; an unknown quantity kind or criterion is named with
+    the claim; a criterion's text is written from its parameters."""
+    good = {"id": "X1", "section": "5", "figures": ["fig10"], "statement": "s",
+            "quantity": {"kind": "window", "name": "F_n", "mu_max": 0.3},
+            "criterion": {"name": "slope_between", "lo": -1.3, "hi": -0.7}}
+    path = tmp_path / "claims.yaml"
+    import yaml
+
+    path.write_text(yaml.safe_dump({"claims": [good]}))
+    (claim,) = C.load_claims(path)
+    assert "[-1.3, -0.7]" in claim.criterion.text and "μ ≤ 0.3" in claim.quantity
+    for key, bad, fragment in (("quantity", {"kind": "nothing"}, "quantity kind 'nothing'"),
+                               ("criterion", {"name": "nothing"}, "criterion 'nothing'")):
+        path.write_text(yaml.safe_dump({"claims": [{**good, key: bad}]}))
+        with pytest.raises(ValueError, match=fragment) as err:
+            C.load_claims(path)
+        assert "X1" in str(err.value)
+    assert len(C.load_claims()) == len(C.CLAIMS) == 60

@@ -5,8 +5,11 @@ with its reason.
 
 (a) Criterion functions (`falls_with_mu`, `power_law_slope`, `peaks_coincide`, ...): small and
     pure, each returns a :class:`Verdict` with the value it measured.
-(b) :data:`CLAIMS`: the registry, one :class:`Claim` per statement; its `compute` turns the
-    run's tables (:class:`RunData`, read by :func:`load_inputs`) into a verdict.
+(b) Quantity functions (:data:`QUANTITIES`): what a claim measures in the run's tables
+    (:class:`RunData`, read by :func:`load_inputs`), handed to its criterion.
+    The registry :data:`CLAIMS` is data: `claims.yaml` beside this module declares every claim
+    (statement, paper value, quantity kind and parameters, criterion and parameters, needs);
+    criterion texts are written from their parameters (:data:`CRITERION_TEXT`).
 (c) :func:`claims_table`, :func:`claims_markdown` and :func:`caption_rst` (the verdicts of one
     figure, included by its report caption).
 
@@ -44,9 +47,6 @@ PAPER_N = 4096
 PAPER_LOADING_RATE = 1e-7
 PAPER_ZOOM_RATE = 1e-8
 PAPER_SLOW_RATES = (1e-8, 1e-9)
-# a quiet packing lies at or above its base-line; an undershoot dips below it, in the default
-# run by at most 3.4x: a value 10x below is no undershoot
-PAPER_UNDERSHOOT_DEPTH = 10.0
 LN10 = math.log(10.0)
 
 
@@ -967,7 +967,8 @@ def _w2_by_mu(d: RunData, network: str, dim: int, stat=np.mean
 
 
 # ---------------------------------------------------------------------------------------------
-# (b) what each claim computes
+# (b) what each claim computes: one quantity function per kind of claims.yaml, applying the
+#     claim's criterion (with the claim's parameters) to what it measured
 # ---------------------------------------------------------------------------------------------
 
 def _at(prefix: str, v: Verdict) -> Verdict:
@@ -993,77 +994,96 @@ def _pz_log_sigma(d: RunData, mus, column: str, values: np.ndarray) -> np.ndarra
     return np.asarray(values, dtype=float) * LN10 * np.asarray(sd, dtype=float)
 
 
-def _t1_phi_j(d: RunData) -> Verdict:
+def table1_column(d: RunData, crit, column: str, sigma: str) -> Verdict:
+    """A Table 1 column per mu; sigma: the phi_j fits' spread (`phi_j_fit`), the scatter of a
+    loading column near p_z (`c`, `phi`) or of log10 E_k/E_p (`log_ek_ep`)."""
     t = _table1(d)
-    return falls_with_mu(t["mu"], _col(t, "phi_j", "table1.csv"), _sigma_phi_j(t))
+    v = _col(t, column, "table1.csv")
+    if sigma == "phi_j_fit":
+        s = _sigma_phi_j(t)
+    elif sigma == "log_ek_ep":
+        s = _pz_log_sigma(d, t["mu"], "ek_ep", v)
+    else:
+        s = _pz_sigma(d, t["mu"], sigma)
+    return crit(t["mu"], v, sigma=s)
 
 
-def _t1_c(d: RunData) -> Verdict:
-    t = _table1(d)
-    return falls_with_mu(t["mu"], _col(t, "c_pz", "table1.csv"), _pz_sigma(d, t["mu"], "c"))
-
-
-def _t1_phi_pz(d: RunData) -> Verdict:
-    t = _table1(d)
-    return falls_with_mu(t["mu"], _col(t, "phi_pz", "table1.csv"),
-                         _pz_sigma(d, t["mu"], "phi"))
-
-
-def _t1_gap(d: RunData) -> Verdict:
+def table1_gap(d: RunData, crit) -> Verdict:
     t = _table1(d)
     gap = _col(t, "phi_pz", "table1.csv") - _col(t, "phi_j", "table1.csv")
     sig = np.hypot(np.nan_to_num(_sigma_phi_j(t)), np.nan_to_num(_pz_sigma(d, t["mu"], "phi")))
-    return constant_within(gap, 0.056, 0.002, sig, [f"mu {_mu_text(m)}" for m in t["mu"]])
+    return crit(gap, sigma=sig, labels=[f"mu {_mu_text(m)}" for m in t["mu"]])
 
 
-def _t1_ek_ep(d: RunData) -> Verdict:
+def table1_c_high(d: RunData, crit, mu_min: float) -> Verdict:
     t = _table1(d)
-    v = _col(t, "ek_ep_pz", "table1.csv")
-    return falls_with_mu(t["mu"], v, _pz_log_sigma(d, t["mu"], "ek_ep", v), log=True)
-
-
-def _t1_c6(d: RunData) -> Verdict:
-    t = _table1(d)
-    sel = t["mu"].to_numpy(float) >= 0.3 - 1e-9
+    sel = t["mu"].to_numpy(float) >= mu_min - 1e-9
     if not sel.any():
-        raise Missing("no mu >= 0.3 in this preset")
+        raise Missing(f"no mu >= {mu_min:g} in this preset")
     mus = t["mu"][sel]
-    return constant_within(_col(t, "c_pz", "table1.csv")[sel], 6.0, 0.25,
-                           _pz_sigma(d, mus, "c"), [f"mu {_mu_text(m)}" for m in mus])
+    return crit(_col(t, "c_pz", "table1.csv")[sel], sigma=_pz_sigma(d, mus, "c"),
+                labels=[f"mu {_mu_text(m)}" for m in mus])
 
 
-def _f2(column: str, where: str, rises: bool) -> Callable[[RunData], Verdict]:
-    def compute(d: RunData) -> Verdict:
-        above, below = _phi_marks(d)
-        phi0 = above if where == "above" else below
-        mu, v, s = _load_at_phi(d, column, phi0)
-        criterion = rises_with_mu if rises else falls_with_mu
-        return _at(f"at phi = {phi0:.3f}: ", criterion(mu, v, s, log=True))
-    return compute
+def table1_against_fig4(d: RunData, crit, ek_ea) -> Verdict:
+    """Table 1's E_k/E_p(p_z) against the base-line Fig. 4 implies at the paper's scale:
+    (E_k/E_a)_Fig4 x E_a/E_p, with E_a/E_p at p_z from this run's loading scaled by
+    (rate_paper / rate)^2 (N_paper / N)^(2/3) (E_a ~ M rate^2 L^2, E_p ~ N at fixed p)."""
+    t = _table1(d)
+    rate = float(d.config.get("loading", {}).get("strain_rate", math.nan))
+    scale = (PAPER_LOADING_RATE / rate) ** 2 * (PAPER_N / d.n) ** (2.0 / 3.0) if d.n \
+        else math.nan
+    paper, base, labels = [], [], []
+    for mu, ratio in ek_ea:
+        s = _pick(d.load_series, mu)
+        row = t[np.isclose(t["mu"].to_numpy(float), mu)]
+        if s is None or not len(row) or "ref_ek_ep_pz" not in row or "ea_ep" not in s:
+            continue
+        ea_ep = _local(_col(s, "p", "series"), _col(s, "ea_ep", "series"), d.p_z,
+                       0.2 * d.p_z)[0]
+        paper.append(float(row["ref_ek_ep_pz"].iloc[0]))
+        base.append(ratio * ea_ep * scale)
+        labels.append(f"mu {_mu_text(mu)}")
+    if not paper:
+        raise Missing("table1.csv (with the paper's values) or the mu = 0 / 1 loading series")
+    return _at("Table 1 / implied base-line, ", crit(paper, base, labels=labels))
+
+
+PHI_A = "φ = largest φ_j + 0.03 (every μ jammed)"
+PHI_B = "φ = smallest φ_j − 0.03 (every μ unjammed)"
+
+
+def load_at_phi(d: RunData, crit, column: str, where: str) -> Verdict:
+    above, below = _phi_marks(d)
+    phi0 = above if where == "above" else below
+    mu, v, s = _load_at_phi(d, column, phi0)
+    return _at(f"at phi = {phi0:.3f}: ", crit(mu, v, sigma=s))
+
+
+load_at_phi.text = lambda column, where: (  # type: ignore[attr-defined]
+    f"{'E_k/E_p' if column == 'ek_ep' else column} per μ at "
+    f"{PHI_A if where == 'above' else PHI_B}; value and σ from a straight line through log10 "
+    "of the branch within ±0.005 of φ")
 
 
 def _tp_at(d: RunData, network: str, dim: int, phi0: float):
     return _load_at_phi(d, "total_persistence_force", phi0, 0.01, "measures", network, dim)
 
 
-def _f3_rise(dim: int) -> Callable[[RunData], Verdict]:
-    def compute(d: RunData) -> Verdict:
-        phi0 = _phi_marks(d)[0]
-        mu, v, s = _tp_at(d, "normal", dim, phi0)
-        return _at(f"at phi = {phi0:.3f}: ", rises_with_mu(mu, v, s, log=True))
-    return compute
+def tp_at_phi(d: RunData, crit, network: str, dim: int, positive: bool = False) -> Verdict:
+    phi0 = _phi_marks(d)[0]
+    mu, v, s = _tp_at(d, network, dim, phi0)
+    if positive:
+        mu, v, s = mu[mu > 0], v[mu > 0], s[mu > 0]
+    return _at(f"at phi = {phi0:.3f}: ", crit(mu, v, sigma=s))
 
 
-def _f3_slope(dim: int) -> Callable[[RunData], Verdict]:
-    def compute(d: RunData) -> Verdict:
-        phi0 = _phi_marks(d)[0]
-        mu, v, s = _tp_at(d, "tangential", dim, phi0)
-        pos = mu > 0
-        return _at(f"at phi = {phi0:.3f}: ", slope_between(mu[pos], v[pos], 0.7, 1.3, s[pos]))
-    return compute
+tp_at_phi.text = lambda network, dim, positive=False: (  # type: ignore[attr-defined]
+    f"TP{dim}_{network[0]} (force units) per μ{' > 0' if positive else ''} at {PHI_A}; value "
+    "and σ from a line through log10 TP within ±0.01 of φ (loading frames)")
 
 
-def _f3_converge(d: RunData) -> Verdict:
+def tp_convergence(d: RunData, crit) -> Verdict:
     phi0 = _phi_marks(d)[0]
     tops = [float(np.nanmax(_col(m, "phi", "measures"))) for m in d.load_measures.values()]
     if not tops:
@@ -1078,8 +1098,7 @@ def _f3_converge(d: RunData) -> Verdict:
 
     a = spread(_tp_at(d, "normal", 0, phi0)[1])
     b = spread(_tp_at(d, "normal", 0, phi_hi)[1])
-    return _at(f"log10 max/min over mu at phi = {phi0:.3f} / at {phi_hi:.3f}: ",
-               ratio_at_least(a, b, 2.0))
+    return _at(f"log10 max/min over mu at phi = {phi0:.3f} / at {phi_hi:.3f}: ", crit(a, b))
 
 
 def _realisations(d: RunData) -> list[RunData]:
@@ -1107,20 +1126,20 @@ def _counts_by_mu(d: RunData, rate: float | None = None):
     return mu, ne, nu
 
 
-def _f4_events(d: RunData) -> Verdict:
+def events_by_mu(d: RunData, crit) -> Verdict:
     mu, ne, _ = _counts_by_mu(d)
-    v = falls_with_mu(mu, ne, np.sqrt(np.maximum(ne, 1.0)))
+    v = crit(mu, ne, sigma=np.sqrt(np.maximum(ne, 1.0)))
     counts = ", ".join(f"{_mu_text(m)}: {n:g}" for m, n in zip(mu, ne, strict=True))
     k = d.n_realisations
     return _at(f"events{f' summed over {k} realisations' if k > 1 else ''} ({counts}); ", v)
 
 
-def _f4_mu1(d: RunData) -> Verdict:
-    n = _summed_counts(d, 1.0)[0]
+def events_per_window(d: RunData, crit, mu: float) -> Verdict:
+    n = _summed_counts(d, mu)[0]
     if not math.isfinite(n):
-        raise Missing("no event table for mu = 1")
+        raise Missing(f"no event table for mu = {_mu_text(mu)}")
     k = d.n_realisations
-    v = count_between(n / k, 1, 2)
+    v = crit(n / k)
     return _at(f"{n:g} events in {k} realisations, per window: ", v) if k > 1 else v
 
 
@@ -1136,57 +1155,62 @@ def _baselines(d: RunData, column: str, log: bool = True, positive: bool = False
     return mu, v, s
 
 
-def _f4_baseline(d: RunData) -> Verdict:
-    mu, v, s = _baselines(d, "ek_ep")
+def baselines_by_mu(d: RunData, crit, column: str, plateau: bool = False, linear: bool = False,
+                    positive: bool = False) -> Verdict:
+    """Base-lines (medians of the quiet rows) per mu at the zoom rate; `plateau`: only the
+    windows whose quiet E_k/E_p drifts at most PLATEAU_DRIFT decades; `linear`: medians of
+    the values, not of their log10."""
+    mu, v, s = _baselines(d, column, log=not linear, positive=positive)
+    if not plateau:
+        return crit(mu, v, sigma=s)
     drift = np.array([_drift(d.run(m)) for m in mu])
     flat = ~(np.abs(drift) > PLATEAU_DRIFT)
     left = [f"{_mu_text(m)} (drift {x:+.2g} decades)" for m, x in zip(mu[~flat], drift[~flat],
                                                                       strict=True)]
-    v = falls_with_mu(mu[flat], v[flat], s[flat], log=True)
+    v = crit(mu[flat], v[flat], sigma=s[flat])
     return _at(f"without a plateau: mu = {', '.join(left)}; ", v) if left else v
 
 
-def _f4_ek_ea(d: RunData) -> Verdict:
+def ek_ea_baselines(d: RunData, crit, targets) -> Verdict:
     scale = (d.n / PAPER_N) ** (2.0 / 3.0) if d.n else math.nan
     parts, labels = [], []
-    for mu, target in ((0.0, 0.034), (1.0, 0.029)):
+    for mu, target in targets:
         t = d.run(mu)
         if t.get("series") is not None:
             b, s = _baseline(t, "ek_ea")
-            parts.append(within_factor(b * scale, target, 1.5, s * scale))
+            parts.append(crit(b * scale, target=target, sigma=s * scale))
             labels.append(f"mu {_mu_text(mu)}: ")
     if not parts:
         raise Missing("no zoom run for mu = 0 or mu = 1")
-    return _at(f"x (N/4096)^(2/3) = x{scale:.3g}: ", combine(parts, labels))
+    return _at(f"x (N/{PAPER_N})^(2/3) = x{scale:.3g}: ", combine(parts, labels))
 
 
-def _f4_undershoots(d: RunData) -> Verdict:
+def undershoots_by_mu_counts(d: RunData, crit) -> Verdict:
     mu, ne, nu = _counts_by_mu(d)
-    return undershoots_by_mu(mu, nu, ne)
+    return crit(mu, nu, ne)
 
 
-def _f4_jumps(d: RunData) -> Verdict:
+def event_jumps(d: RunData, crit) -> Verdict:
     jumps = [_events(t)["jump"].to_numpy(float) for _, t in d.runs_at()
              if "jump" in _events(t)]
     jumps = np.concatenate(jumps) if jumps else np.array([])
     jumps = jumps[np.isfinite(jumps)]
     if not jumps.size:
         raise Unresolved("no event at the zoom rate")
-    return _at(f"median over {jumps.size} events: ", ratio_at_least(float(np.median(jumps)),
-                                                                  1.0, 100.0))
+    return _at(f"median over {jumps.size} events: ", crit(float(np.median(jumps)), 1.0))
 
 
-def _f5_lost(d: RunData) -> Verdict:
+def event_contacts(d: RunData, crit) -> Verdict:
     ep = d.event_particles
     cols = ["contacts_gained_rearrangement", "contacts_lost_rearrangement"]
     if ep is not None and len(ep) and set(cols) <= set(ep.columns):
         gained, lost = (float(ep[c].iloc[0]) for c in cols)
         return _at(f"lost / gained from frame {int(ep['frame_a'].iloc[0])} before the largest "
                    f"event to frame {int(ep['frame_peak'].iloc[0])} after its peak: ",
-                   ratio_at_least(lost, gained, 3))
+                   crit(lost, gained))
     if ep is not None and len(ep) and {"contacts_gained", "contacts_lost"} <= set(ep.columns):
         gained, lost = float(ep["contacts_gained"].iloc[0]), float(ep["contacts_lost"].iloc[0])
-        return _at("lost / gained across the largest event: ", ratio_at_least(lost, gained, 3))
+        return _at("lost / gained across the largest event: ", crit(lost, gained))
     frames = d.run(0.1).get("frames")
     if frames is None or not {"gained", "lost"} <= set(frames.columns):
         raise Missing("event_particles.csv and the mu = 0.1 frames are missing")
@@ -1194,10 +1218,10 @@ def _f5_lost(d: RunData) -> Verdict:
         raise Unresolved("no event in the mu = 0.1 window")
     k = int(frames["lost"].to_numpy(float).argmax())
     return _at("lost / gained at the frame pair losing most: ",
-               ratio_at_least(float(frames["lost"].iloc[k]), float(frames["gained"].iloc[k]), 3))
+               crit(float(frames["lost"].iloc[k]), float(frames["gained"].iloc[k])))
 
 
-def _f5_quiet_gain(d: RunData) -> Verdict:
+def quiet_net_gain(d: RunData, crit) -> Verdict:
     t = d.run(0.1)
     frames = t.get("frames")
     if frames is None or not {"gained", "lost", "strain"} <= set(frames.columns):
@@ -1210,7 +1234,7 @@ def _f5_quiet_gain(d: RunData) -> Verdict:
         for a, b in zip(ev["strain_start"], ev["strain_end"], strict=True):
             quiet &= ~((strain >= a) & (strain <= b))
     net = _col(frames, "gained", "frames") - _col(frames, "lost", "frames")
-    return _at("net contacts gained per quiet frame: ", positive_mean(net[quiet]))
+    return _at("net contacts gained per quiet frame: ", crit(net[quiet]))
 
 
 def _rates01(d: RunData) -> list[float]:
@@ -1221,7 +1245,7 @@ def _rates01(d: RunData) -> list[float]:
     return rates
 
 
-def _f6_baseline(d: RunData) -> Verdict:
+def rate_baselines(d: RunData, crit) -> Verdict:
     rates = _rates01(d)
     b = np.array([_baseline(d.run(0.1, r), "ek_ep") for r in rates])
     drift = np.array([_drift(d.run(0.1, r)) for r in rates])
@@ -1229,11 +1253,10 @@ def _f6_baseline(d: RunData) -> Verdict:
     text = ", ".join(f"{r:g}: {_g(v)}" + ("" if f else f" (no plateau: drift {x:+.2g} decades)")
                      for r, v, f, x in zip(rates, b[:, 0], flat, drift, strict=True))
     rates = np.asarray(rates, dtype=float)
-    return _at(f"base-lines ({text}); ", power_law_slope(rates[flat], b[flat, 0], 2.0, 0.3,
-                                                          b[flat, 1]))
+    return _at(f"base-lines ({text}); ", crit(rates[flat], b[flat, 0], sigma=b[flat, 1]))
 
 
-def _f6_decay(d: RunData) -> Verdict:
+def rate_decay_times(d: RunData, crit) -> Verdict:
     rates = _rates01(d)
     rows = []
     for r in rates:
@@ -1249,36 +1272,32 @@ def _f6_decay(d: RunData) -> Verdict:
     if np.isfinite(sd).any():
         sd = np.where(np.isfinite(sd), sd, np.nanmedian(sd))
     text = ", ".join(f"{x:g}: {_g(y)}" for x, y in zip(r, tr, strict=True))
-    return _at(f"t_r ({text}); ", power_law_slope(r, tr, 0.0, 0.3, tr * LN10 * sd))
+    return _at(f"t_r ({text}); ", crit(r, tr, sigma=tr * LN10 * sd))
 
 
-def _f6_undershoots(d: RunData) -> Verdict:
+def rate_undershoots(d: RunData, crit) -> Verdict:
     rates = _rates01(d)
     counts = np.array([_summed_counts(d, 0.1, r) for r in rates], dtype=float)
-    return undershoots_at_slow_rates(rates, counts[:, 1], counts[:, 0])
+    return crit(rates, counts[:, 1], counts[:, 0])
 
 
-def _f7_small(d: RunData) -> Verdict:
+def slide_smallest_mu(d: RunData, crit) -> Verdict:
     mu, v, s = _baselines(d, "p_slide", log=False, positive=True)
     k = int(np.argmin(mu))
-    return _at(f"mu = {_mu_text(mu[k])}: ", constant_within([v[k]], 1.0, 0.2, [s[k]]))
+    return _at(f"mu = {_mu_text(mu[k])}: ", crit([v[k]], sigma=[s[k]]))
 
 
-def _f7_mu1(d: RunData) -> Verdict:
-    t = d.run(1.0)
+def slide_at(d: RunData, crit, mu: float) -> Verdict:
+    t = d.run(mu)
     if t.get("series") is None:
-        raise Missing("no zoom series for mu = 1")
+        raise Missing(f"no zoom series for mu = {_mu_text(mu)}")
     v, s = _baseline(t, "p_slide", log=False)
-    return within_factor(v, 0.01, 3.0, s)
+    return crit(v, sigma=s)
 
 
-def _f7_falls(d: RunData) -> Verdict:
-    return falls_with_mu(*_baselines(d, "p_slide", log=False, positive=True), log=True)
-
-
-def _f7_drops(d: RunData) -> Verdict:
+def slide_drops(d: RunData, crit, mus) -> Verdict:
     runs = []
-    for mu in (1e-4, 0.1, 1.0):
+    for mu in mus:
         t = d.run(mu)
         s = t.get("series")
         if s is None or "p_slide" not in s:
@@ -1287,41 +1306,36 @@ def _f7_drops(d: RunData) -> Verdict:
         runs.append((_col(s, "p_slide", "series"), ev["start"].to_numpy(float).astype(int),
                      ev["end"].to_numpy(float).astype(int), _quiet(len(s), t.get("events"))))
     if not runs:
-        raise Missing("no zoom series with p_slide for mu = 1e-4, 0.1, 1")
-    return drops_during_events(runs)
+        raise Missing("no zoom series with p_slide for mu = "
+                      + ", ".join(_mu_text(m) for m in mus))
+    return crit(runs)
 
 
-def _f8_collapse(d: RunData) -> Verdict:
-    return combine([collapses(_w2_by_mu(d, "normal", k)[1], 2.0) for k in (0, 1)],
-                   ["beta0: ", "beta1: "])
+def w2_collapse(d: RunData, crit, network: str) -> Verdict:
+    return combine([crit(_w2_by_mu(d, network, k)[1]) for k in (0, 1)], ["beta0: ", "beta1: "])
 
 
-def _f8_small_mu(d: RunData) -> Verdict:
+def w2_small_over_large(d: RunData, crit, network: str) -> Verdict:
     parts = []
     for k in (0, 1):
-        mu, v = _w2_by_mu(d, "tangential", k)
+        mu, v = _w2_by_mu(d, network, k)
         if mu.size < 2:
             raise Unresolved("fewer than 2 mu > 0 with distances")
-        parts.append(_at(f"mu {_mu_text(mu[0])} / {_mu_text(mu[-1])}: ",
-                         ratio_at_least(v[0], v[-1], 10.0)))
+        parts.append(_at(f"mu {_mu_text(mu[0])} / {_mu_text(mu[-1])}: ", crit(v[0], v[-1])))
     return combine(parts, ["beta0 ", "beta1 "])
 
 
-def _f8_large_mu(d: RunData) -> Verdict:
+def w2_normal_over_tangential(d: RunData, crit, mu_min: float) -> Verdict:
     parts = []
     for k in (0, 1):
         mn, vn = _w2_by_mu(d, "normal", k)
         mt, vt = _w2_by_mu(d, "tangential", k)
         top = min(mn.max(), mt.max())
-        if top < 0.5:
-            raise Missing(f"no zoom distances for a large mu (>= 0.5; largest: {top:g})")
+        if top < mu_min:
+            raise Missing(f"no zoom distances for a large mu (>= {mu_min:g}; largest: {top:g})")
         parts.append(_at(f"mu {_mu_text(top)} normal / tangential: ",
-                         ratio_at_least(vn[np.isclose(mn, top)][0], vt[np.isclose(mt, top)][0],
-                                        2.0)))
+                         crit(vn[np.isclose(mn, top)][0], vt[np.isclose(mt, top)][0])))
     return combine(parts, ["beta0 ", "beta1 "])
-
-
-PAPER_BOTTLENECK_RATIO = 100.0  # "2-3 orders of magnitude"
 
 
 def _diagram_sizes(tables: Mapping) -> pd.DataFrame:
@@ -1338,11 +1352,14 @@ def _diagram_sizes(tables: Mapping) -> pd.DataFrame:
                      on=["frame_b", "network", "dim"])
 
 
-def _f8_bottleneck(d: RunData) -> Verdict:
+def w2_over_bottleneck(d: RunData, crit) -> Verdict:
     """W2 <= sqrt(2 (n_A + n_B)) x bottleneck for any two diagrams of n_A and n_B points: the
     bottleneck's optimal matching has at most n_A + n_B pairs, each of L-infinity cost at most
     the bottleneck and so of Euclidean cost at most sqrt(2) times it (to the diagonal too), and
-    W2 is at most that matching's L2 cost. The paper's ratio needs diagrams large enough."""
+    W2 is at most that matching's L2 cost. The paper's ratio (the criterion's factor) needs
+    diagrams large enough; where even the bound at the paper's N is below it, the paper is
+    inconsistent."""
+    ratio_needed = float(crit.params["factor"])
     pairs = [_diagram_sizes(t) for _, t in d.runs_at()]
     pairs = pd.concat(pairs, ignore_index=True) if pairs else pd.DataFrame()
     if not len(pairs):
@@ -1361,7 +1378,7 @@ def _f8_bottleneck(d: RunData) -> Verdict:
         paper_bound = float(np.sqrt(2.0 * (g["n_a"] + g["n_b"]).max() * scale))
         limits.append((paper_bound, f"{net} beta{int(dim)}",
                        int(max(g["n_a"].max(), g["n_b"].max()))))
-    low = [x for x in limits if x[0] < PAPER_BOTTLENECK_RATIO]
+    low = [x for x in limits if x[0] < ratio_needed]
     if low:
         text = "; ".join(f"{name}: diagrams of up to {n} points here, W2/bottleneck <= "
                          f"{_g(bnd)} at N = {PAPER_N}" for bnd, name, n in low)
@@ -1369,34 +1386,8 @@ def _f8_bottleneck(d: RunData) -> Verdict:
                        f"W2 <= sqrt(2 (n_A + n_B)) x bottleneck for any two diagrams (W2 with "
                        f"the Euclidean ground metric, the bottleneck with L-infinity); with the "
                        f"diagram sizes of this run scaled to N = {PAPER_N} ({text}) a ratio of "
-                       f"{PAPER_BOTTLENECK_RATIO:g} or more cannot occur")
-    return _at(f"{run}: ", ratio_at_least(float(np.median(ratio)), 1.0,
-                                          PAPER_BOTTLENECK_RATIO))
-
-
-def _t1_ek_ep_baseline(d: RunData) -> Verdict:
-    """Table 1's E_k/E_p(p_z) against the base-line Fig. 4 implies at the paper's scale:
-    (E_k/E_a)_Fig4 x E_a/E_p, with E_a/E_p at p_z from this run's loading scaled by
-    (rate_paper / rate)^2 (N_paper / N)^(2/3) (E_a ~ M rate^2 L^2, E_p ~ N at fixed p)."""
-    t = _table1(d)
-    rate = float(d.config.get("loading", {}).get("strain_rate", math.nan))
-    scale = (PAPER_LOADING_RATE / rate) ** 2 * (PAPER_N / d.n) ** (2.0 / 3.0) if d.n \
-        else math.nan
-    paper, base, labels = [], [], []
-    for mu, ek_ea in ((0.0, 0.034), (1.0, 0.029)):
-        s = _pick(d.load_series, mu)
-        row = t[np.isclose(t["mu"].to_numpy(float), mu)]
-        if s is None or not len(row) or "ref_ek_ep_pz" not in row or "ea_ep" not in s:
-            continue
-        ea_ep = _local(_col(s, "p", "series"), _col(s, "ea_ep", "series"), d.p_z,
-                       0.2 * d.p_z)[0]
-        paper.append(float(row["ref_ek_ep_pz"].iloc[0]))
-        base.append(ek_ea * ea_ep * scale)
-        labels.append(f"mu {_mu_text(mu)}")
-    if not paper:
-        raise Missing("table1.csv (with the paper's values) or the mu = 0 / 1 loading series")
-    return _at("Table 1 / implied base-line, ", at_or_above_baseline(
-        paper, base, PAPER_UNDERSHOOT_DEPTH, labels))
+                       f"{ratio_needed:g} or more cannot occur")
+    return _at(f"{run}: ", crit(float(np.median(ratio)), 1.0))
 
 
 def _pairs(d: RunData, mu: float):
@@ -1414,40 +1405,130 @@ def _pairs(d: RunData, mu: float):
     return a, b, g["w2"].to_numpy(float), es, ee
 
 
-def _f9_peaks(d: RunData) -> Verdict:
-    runs = [_pairs(d, mu) for mu in (1e-4, 0.1) if d.run(mu)]
+def w2_peaks(d: RunData, crit, mus) -> Verdict:
+    runs = [_pairs(d, mu) for mu in mus if d.run(mu)]
     if not runs:
-        raise Missing("no zoom runs for mu = 1e-4 or 0.1")
-    return peaks_coincide(runs)
+        raise Missing("no zoom runs for mu = " + " or ".join(_mu_text(m) for m in mus))
+    return crit(runs)
 
 
-def _f9_ratio(d: RunData) -> Verdict:
+def w2_ratio(d: RunData, crit, mus) -> Verdict:
     med = []
-    for mu in (1e-4, 0.1):
+    for mu in mus:
         g = _distances(d, mu)
         w = g[(g["network"] == "tangential") & (g["dim"] == 0)]["w2"].to_numpy(float)
         med.append(float(np.nanmedian(w)) if np.isfinite(w).any() else math.nan)
-    return _at("median W2b0_t mu 1e-4 / mu 0.1: ", ratio_at_least(med[0], med[1], 10.0))
+    return _at(f"median W2b0_t mu {_mu_text(mus[0])} / mu {_mu_text(mus[1])}: ",
+               crit(med[0], med[1]))
 
 
-def _win(criterion: Callable, quantity: str, scaled: bool = False, mu_min: float = 0.0,
-         mu_max: float = math.inf, **kw) -> Callable[[RunData], Verdict]:
-    def compute(d: RunData) -> Verdict:
-        mu, m, s = _window(d, quantity, scaled, mu_min, mu_max)
-        return criterion(mu, m, s, **kw)
-    return compute
+WIN_SIGMA = ("σ = standard error of the window mean (seed to seed with ≥ 3 realisations, else "
+             "batch means of the frames), Student-t 95 %")
+_WINDOW_NAMES = {"F_n": "F_n", "F_t/mu": "F_t/μ", "W2b0_n": "W2β0_n", "W2b1_n": "W2β1_n",
+                 "W2b0_t": "W2β0_t", "W2b1_t": "W2β1_t", "NG0_n": "N_G0_n", "NG1_n": "N_G1_n",
+                 "NG0_t": "N_G0_t", "NG1_t": "N_G1_t"}
 
 
-def _slope_mu(lo: float, hi: float):
-    def criterion(mu, m, s):
-        return slope_between(mu, m, lo, hi, s)
-    return criterion
+def window(d: RunData, crit, name: str, scaled: bool = False, mu_min: float = 0.0,
+           mu_max: float = math.inf) -> Verdict:
+    mu, mean, sigma = _window(d, name, scaled, mu_min, mu_max)
+    return crit(mu, mean, sigma=sigma)
+
+
+def _window_text(name: str, scaled: bool = False, mu_min: float = 0.0,
+                 mu_max: float = math.inf) -> str:
+    per = " per particle" if name[:2] in ("TP", "NG") else ""
+    what = ("window average divided by C/C1 (force per particle)" if scaled
+            else "window average (window_averages.csv)")
+    span = (f", μ ≥ {mu_min:g}" if mu_min > 0 else "") + \
+        (f", μ ≤ {mu_max:g}" if math.isfinite(mu_max) else "")
+    return f"{_WINDOW_NAMES.get(name, name)}{per}, {what} per μ > 0{span}; {WIN_SIGMA}"
+
+
+window.text = _window_text  # type: ignore[attr-defined]
+
+QUANTITIES: dict[str, Callable[..., Verdict]] = {f.__name__: f for f in (
+    table1_column, table1_gap, table1_c_high, table1_against_fig4, load_at_phi, tp_at_phi,
+    tp_convergence, events_by_mu, events_per_window, baselines_by_mu, ek_ea_baselines,
+    event_jumps, event_contacts, quiet_net_gain, rate_baselines, rate_decay_times,
+    rate_undershoots, slide_smallest_mu, slide_at, slide_drops, w2_collapse,
+    w2_small_over_large, w2_normal_over_tangential, w2_over_bottleneck, w2_peaks, w2_ratio,
+    window)}
+QUANTITIES["undershoots_by_mu"] = undershoots_by_mu_counts
+
+
+# ---------------------------------------------------------------------------------------------
+# the registry, read from claims.yaml
+# ---------------------------------------------------------------------------------------------
+
+FALL = ("slope of an unweighted fit against log10 μ below 0 beyond 2σ (μ = 0 a decade below "
+        "the smallest μ), and no step between neighbouring μ rising beyond 2σ")
+RISE = FALL.replace("below 0", "above 0").replace("rising", "falling")
+CONST = (f"χ² of the values about their weighted mean with p ≥ {CONSTANT_P:g} (one test for "
+         f"all μ), and 2σ narrower than {CONSTANT_RESOLUTION:.0%} of the values")
+
+
+def _log(log: bool = False) -> str:
+    return " (log10)" if log else ""
+
+
+CRITERION_TEXT: dict[str, Callable[..., str]] = {
+    "falls_with_mu": lambda log=False: FALL + _log(log),
+    "rises_with_mu": lambda log=False: RISE + _log(log),
+    "constant_with_mu": lambda log=False: CONST + _log(log),
+    "rises_then_flat": lambda knee, log=False: f"μ ≤ {knee:g}: {RISE}; μ ≥ {knee:g}: {CONST}"
+    + _log(log),
+    "falls_then_flat": lambda knee, log=False: f"μ ≤ {knee:g}: {FALL}; μ ≥ {knee:g}: {CONST}"
+    + _log(log),
+    "constant_within": lambda target, tol: f"every value ± 2σ inside {target:g} ± {tol:g} "
+    "(one straddling the band: not resolved)",
+    "within_factor": lambda factor, target=None: "value ± 2σ within a factor "
+    f"{factor:g} of {'the paper' if target is None else f'{target:g}'}",
+    "slope_between": lambda lo, hi: f"log-log slope with its 2σ interval inside [{lo:g}, {hi:g}]",
+    "power_law_slope": lambda expect, tol: "log-log slope with its 2σ interval inside "
+    f"{expect:g} ± {tol:g}",
+    "ratio_at_least": lambda factor: f"ratio ≥ {factor:g}",
+    "count_between": lambda lo, hi: f"{lo} to {hi} events",
+    "positive_mean": lambda: "mean above 0 beyond 2 standard errors",
+    "collapses": lambda factor: f"largest/smallest over μ ≤ {factor:g}",
+    "peaks_coincide": lambda quantile=0.9, min_fraction=2 / 3: f"at least {min_fraction:.0%} "
+    f"of the events above the {quantile:.0%} quantile of the quiet pairs",
+    "drops_during_events": lambda pre_rows=20, sigmas=2.0, min_relative=0.1,
+    min_fraction=2 / 3: f"drop > {sigmas:g}× the row-to-row noise of the {pre_rows} quiet rows "
+    f"before and ≥ {min_relative:.0%} of the level, for at least {min_fraction:.0%} of the events",
+    "undershoots_by_mu": lambda knee=0.3, share=UNDERSHOOT_SHARE: f"at least {share:.0%} of the "
+    f"events of 0 < μ < {knee:g} followed by an undershoot (fails below that beyond 2 binomial "
+    f"σ) and none for μ = 0 or μ > {knee:g}",
+    "undershoots_at_slow_rates": lambda: "a larger share at the slowest rate than at the fastest "
+    "(none at any rate: not resolved)",
+    "at_or_above_baseline": lambda depth: f"each ratio ≥ 1/{depth:g} (a packing lies at or above "
+    "its base-line, an undershoot dips at most a few times below it); paper inconsistent below",
+}
+
+
+@dataclass(frozen=True)
+class Criterion:
+    """A criterion function of :data:`CRITERIA` with a claim's parameters; calling it applies
+    them, `text` is written from them."""
+
+    name: str
+    params: Mapping = field(default_factory=dict, hash=False)
+    note: str = ""
+
+    def __call__(self, *args, **kw) -> Verdict:
+        return CRITERIA[self.name](*args, **{**self.params, **kw})
+
+    @property
+    def text(self) -> str:
+        params = {k: v for k, v in self.params.items()}
+        return CRITERION_TEXT[self.name](**params) + (f"; {self.note}" if self.note else "")
 
 
 @dataclass(frozen=True)
 class Claim:
-    """One checkable statement of the paper. `figures`: the artefacts showing it (fig02 ...,
-    table1); `function`: the criterion function; `needs`: keys of :func:`cost_notes` naming
+    """One checkable statement of the paper (an entry of claims.yaml). `figures`: the
+    artefacts showing it (fig02 ..., table1); `kind` and `params`: its quantity function of
+    :data:`QUANTITIES` and that function's parameters; `needs`: keys of the cost notes naming
     what the paper had that a run may lack (quoted in `why` unless the claim holds)."""
 
     id: str
@@ -1455,265 +1536,57 @@ class Claim:
     figures: tuple[str, ...]
     statement: str
     quantity: str
-    function: str
-    criterion: str
+    criterion: Criterion
     paper: str
-    compute: Callable[[RunData], Verdict]
+    kind: str
+    params: Mapping = field(default_factory=dict, hash=False)
     needs: tuple[str, ...] = ("zoom_rate", "size")
 
+    @property
+    def function(self) -> str:
+        return self.criterion.name
 
-FALL = ("slope of a fit against log10 μ below 0 beyond 2σ (μ = 0 a decade below the smallest "
-        "μ), and no step between neighbouring μ rising beyond 2σ")
-RISE = FALL.replace("below 0", "above 0").replace("rising", "falling")
-CONST = (f"χ² of the values about their weighted mean with p ≥ {CONSTANT_P:g} (one test for "
-         f"all μ), and 2σ narrower than {CONSTANT_RESOLUTION:.0%} of the values")
-LOAD = ("loading_rate", "size")
-WIN_SIGMA = ("σ = standard error of the window mean (seed to seed with ≥ 3 realisations, else "
-             "batch means of the frames), Student-t 95 %")
-PHI_A = "φ = largest φ_j + 0.03 (every μ jammed)"
-PHI_B = "φ = smallest φ_j − 0.03 (every μ unjammed)"
-LOCAL = "value and σ from a straight line through log10 of the branch within ±0.005 of φ"
+    def compute(self, data: RunData) -> Verdict:
+        return QUANTITIES[self.kind](data, self.criterion, **self.params)
 
-_TABLE1 = [
-    Claim("T1a", "3.1", ("table1", "fig02"), "The jamming fraction φ_j falls as μ grows.",
-          "φ_j per μ (power-law fit of p(φ), table1.csv); σ = half the spread of the fits "
-          "over their lower ends", "falls_with_mu", FALL,
-          "0.652 (μ = 0) … 0.582 (μ = 1)", _t1_phi_j, LOAD),
-    Claim("T1b", "3.1", ("table1", "fig02"), "The coordination number C(p_z) falls as μ grows.",
-          "C at p_z per μ; σ = scatter of C about a line in p over p_z ± 20 %", "falls_with_mu",
-          FALL, "7.72 (μ = 0) … 5.90 (μ = 1)", _t1_c, LOAD),
-    Claim("T1c", "3.1, 4.1", ("table1",),
-          "The distance to jamming at p_z is the same for every μ: φ(p_z) − φ_j ≈ 0.056 ± 0.002.",
-          "φ(p_z) − φ_j per μ; σ from the φ_j fits and the scatter of φ near p_z",
-          "constant_within", "every value ± 2σ inside 0.056 ± 0.002 (one straddling the band: "
-          "not resolved)", "0.056 ± 0.002", _t1_gap, LOAD),
-    Claim("T1d", "3.1", ("table1",), "The volume fraction at p_z falls as μ grows.",
-          "φ(p_z) per μ; σ = scatter of φ about a line in p over p_z ± 20 %", "falls_with_mu",
-          FALL, "0.707 (μ = 0) … 0.638 (μ = 1)", _t1_phi_pz, LOAD),
-    Claim("T1e", "3.1", ("table1", "fig02"), "E_k/E_p at p_z falls as μ grows.",
-          "E_k/E_p at p_z per μ (log10); σ = scatter of log10 E_k/E_p near p_z",
-          "falls_with_mu", FALL, "77e-10 (μ = 0) … 0.3e-10 (μ = 1)", _t1_ek_ep, LOAD),
-    Claim("T1f", "5", ("table1", "fig10"), "For μ ≳ 0.3 the coordination number at p_z is C ≈ 6 "
-          "(hence C_1 = 6).", "C(p_z) for μ ≥ 0.3; σ as T1b", "constant_within",
-          "every value ± 2σ inside 6 ± 0.25", "6.14, 5.91, 5.90", _t1_c6, LOAD),
-    Claim("T1g", "3.1, 4.2", ("table1", "fig04"), "Table 1's E_k/E_p(p_z) (falling 250× over μ) "
-          "and Fig. 4's base-lines E_k/E_a ≈ 0.034 (μ = 0) and 0.029 (μ = 1) describe the same "
-          "packings.", "the paper's E_k/E_p(p_z) over the base-line (E_k/E_a)_Fig.4 × E_a/E_p, "
-          "E_a/E_p at p_z from this run's loading scaled to the paper's rate and N "
-          "(E_a ∝ rate² L²)", "at_or_above_baseline",
-          f"each ratio ≥ 1/{PAPER_UNDERSHOOT_DEPTH:g} (a packing lies at or above its base-line, "
-          "an undershoot dips at most a few times below it); paper inconsistent below",
-          "77e-10 … 0.3e-10; 0.034, 0.029", _t1_ek_ep_baseline, ("loading_rate", "size")),
-]
 
-_LOADING = [
-    Claim("F2a", "3.1", ("fig02",), "At a given φ above jamming the pressure rises with μ.",
-          f"p per μ at {PHI_A}; {LOCAL}", "rises_with_mu", RISE, "", _f2("p", "above", True),
-          LOAD),
-    Claim("F2b", "3.1", ("fig02",), "At a given φ above jamming E_k/E_p is smaller for larger "
-          "μ.", f"E_k/E_p per μ at {PHI_A}; {LOCAL}", "falls_with_mu", FALL, "",
-          _f2("ek_ep", "above", False), LOAD),
-    Claim("F2c", "3.1", ("fig02",), "Below jamming (collisional regime) E_k/E_p falls "
-          "systematically with μ.", f"E_k/E_p per μ at {PHI_B}; {LOCAL}", "falls_with_mu", FALL,
-          "", _f2("ek_ep", "below", False), LOAD),
-    Claim("F2d", "3.1", ("fig02",), "Below jamming the pressure rises with μ.",
-          f"p per μ at {PHI_B}; {LOCAL}", "rises_with_mu", RISE, "",
-          _f2("p", "below", True), LOAD),
-    Claim("F3a", "3.2", ("fig03",), "TP0 of the normal forces behaves like the pressure: at "
-          "fixed φ it rises with μ.", f"TP0_n (force units) per μ at {PHI_A}; value and σ from "
-          "a line through log10 TP within ±0.01 of φ (loading frames)", "rises_with_mu", RISE,
-          "", _f3_rise(0), LOAD + ("frames",)),
-    Claim("F3b", "3.2", ("fig03",), "The tangential TP0 scales with μ (tangential forces are "
-          "proportional to μ).", f"TP0_t (force units) per μ > 0 at {PHI_A}, as F3a",
-          "slope_between", "log-log slope of TP0_t against μ with its 2σ interval inside "
-          "[0.7, 1.3]", "∝ μ", _f3_slope(0), LOAD + ("frames",)),
-    Claim("F3c", "3.2", ("fig03",), "TP0 of the normal forces converges for different μ at "
-          "large φ.", "log10(max/min over μ) of TP0_n at φ_A (as F3a) and 0.01 below the "
-          "densest common frame", "ratio_at_least", "the spread over μ at φ_A at least twice "
-          "the spread at large φ", "", _f3_converge, LOAD + ("frames",)),
-    Claim("F13a", "App. A", ("fig13",), "TP1 of the normal forces behaves like TP0: at fixed φ "
-          "it rises with μ.", f"TP1_n per μ at {PHI_A}, as F3a", "rises_with_mu", RISE, "",
-          _f3_rise(1), LOAD + ("frames",)),
-    Claim("F13b", "App. A", ("fig13",), "The tangential TP1 reflects the Coulomb scaling of the "
-          "tangential forces with μ.", f"TP1_t per μ > 0 at {PHI_A}, as F3a", "slope_between",
-          "log-log slope against μ with its 2σ interval inside [0.7, 1.3]", "∝ μ",
-          _f3_slope(1), LOAD + ("frames",)),
-]
+# numbers the texts of claims.yaml may name
+TEXT_CONSTANTS = {"paper_n": PAPER_N, "plateau_drift": PLATEAU_DRIFT,
+                  "decay_decades": DECAY_DECADES}
 
-_EVENTS = [
-    Claim("F4a", "4.2", ("fig04",), "The number of events in the window falls as μ grows.",
-          "events per μ at the zoom rate (event tables); σ = √max(n, 1)", "falls_with_mu", FALL,
-          "", _f4_events),
-    Claim("F4b", "4.2", ("fig04",), "For μ = 1 there is only one event in the window.",
-          "events for μ = 1 at the zoom rate", "count_between", "1 to 2 events", "1",
-          _f4_mu1),
-    Claim("F4c", "4.2", ("fig04",), "The base-line of E_k/E_p falls as μ grows.",
-          "median E_k/E_p of the quiet rows per μ whose window has a plateau (as F6a); σ = "
-          "spread of 8 block medians / √8", "falls_with_mu", FALL, "", _f4_baseline),
-    Claim("F4d", "2.1.4, 4.2", ("fig04",), "The base-line E_k/E_a is small: about 0.034 for "
-          "μ = 0 and 0.029 for μ = 1 (N = 4096).", "median E_k/E_a of the quiet rows for μ = 0 "
-          "and 1 × (N/4096)^(2/3) (E_a ∝ L², E_k/E_a ∝ N^(-2/3)); σ as F4c", "within_factor",
-          "each value ± 2σ within a factor 1.5 of the paper's", "0.034 (μ = 0), 0.029 (μ = 1)",
-          _f4_ek_ea),
-    Claim("F4e", "4.2, 4.3", ("fig04", "fig06"), "Events are followed by undershoots below the "
-          "base-line for 0 < μ ≲ 0.3, not for μ = 0 and not for μ ≳ 0.3.",
-          "events with an undershoot per μ at the zoom rate (event tables)",
-          "undershoots_by_mu", f"at least {UNDERSHOOT_SHARE:.0%} of the events of 0 < μ < 0.3 "
-          "followed by an undershoot (fails below that beyond 2 binomial σ) and none for μ = 0 "
-          "or μ > 0.3", "after each event", _f4_undershoots,
-          ("zoom_rate", "slow_rates")),
-    Claim("F4f", "4.2", ("fig04", "fig06"), "During events E_k/E_p rises by orders of "
-          "magnitude over its base-line.", "median peak/base-line of the events at the zoom "
-          "rate", "ratio_at_least", "median jump ≥ 100", "orders of magnitude", _f4_jumps),
-    Claim("F5a", "4.2", ("fig05",), "An event loses many more contacts than it gains.",
-          "contacts lost and gained in the largest μ = 0.1 event's rearrangement: from the "
-          "frame before its start to the first after its peak, before the decay recompresses "
-          "(event_particles.csv)", "ratio_at_least", "lost ≥ 3 × gained",
-          "≈ 150 lost, ≈ 25 gained", _f5_lost),
-    Claim("F5b", "4.2", ("fig05",), "During the smooth parts of loading contacts are slowly "
-          "formed.", "gained − lost per frame outside every episode, μ = 0.1",
-          "positive_mean", "mean net gain above 0 beyond 2 standard errors", "", _f5_quiet_gain),
-    Claim("F6a", "4.2", ("fig06",), "Along the base-line E_k/E_p ∝ (strain rate)².",
-          "base-line E_k/E_p of μ = 0.1 per zoom rate, for the windows with a plateau (quiet "
-          f"E_k/E_p drifting at most {PLATEAU_DRIFT:g} decades from the window's first half to "
-          "its second); σ as F4c", "power_law_slope",
-          "log-log slope against the rate with its 2σ interval inside 2 ± 0.3", "slope 2",
-          _f6_baseline, ("slow_rates", "size")),
-    Claim("F6b", "4.2", ("fig06",), "The decay after an event is exponential in time with a "
-          "relaxation time t_r independent of the strain rate.",
-          "median t_r of μ = 0.1 per rate (fit of ln E_k/E_p against t over the first "
-          f"{DECAY_DECADES:g} decade(s) of each decay, at most to 2× the base-line); "
-          "σ = event-to-event spread / √n", "power_law_slope",
-          "log-log slope of t_r against the rate with its 2σ interval inside 0 ± 0.3 "
-          "(a strain-set decay gives −1)", "t_r independent of rate", _f6_decay,
-          ("slow_rates", "size")),
-    Claim("F6c", "4.3", ("fig06",), "Undershoots appear only for slow enough compression.",
-          "events with an undershoot over events of μ = 0.1 per rate",
-          "undershoots_at_slow_rates", "a larger share at the slowest rate than at the fastest "
-          "(none at any rate: not resolved)", "seen at the two slowest of four rates",
-          _f6_undershoots, ("slow_rates", "size")),
-    Claim("F7a", "4.3", ("fig07",), "For small μ nearly every contact slides: P_slide ≃ 1.",
-          "median P_slide of the quiet rows for the smallest μ > 0; σ as F4c",
-          "constant_within", "value ± 2σ inside 1 ± 0.2", "≃ 1 (μ = 1e-4)", _f7_small),
-    Claim("F7b", "4.3", ("fig07",), "For μ = 1 few contacts slide: P_slide ≃ 0.01.",
-          "median P_slide of the quiet rows for μ = 1; σ as F4c", "within_factor",
-          "value ± 2σ within a factor 3 of 0.01", "≃ 0.01", _f7_mu1),
-    Claim("F7c", "4.3", ("fig07",), "The sliding level P_slide is strongly μ-dependent: it falls "
-          "as μ grows.", "median P_slide of the quiet rows per μ > 0 (log10); σ as F4c",
-          "falls_with_mu", FALL, "1 … 0.01", _f7_falls),
-    Claim("F7d", "4.3", ("fig07",), "During each event P_slide drops considerably.",
-          "minimum P_slide within each event against the mean of the 20 quiet rows before it, "
-          "μ = 1e-4, 0.1, 1", "drops_during_events", "drop > 2× the row-to-row noise and "
-          "≥ 10 % of the level, for at least 2/3 of the events", "", _f7_drops),
-]
 
-_DISTANCES = [
-    Claim("F8a", "4.4", ("fig08",), "With the force scaling, W2 of the normal-force networks "
-          "essentially collapses over μ.", "mean W2β0_n and W2β1_n per μ > 0 at the zoom rate "
-          "(distance tables)", "collapses", "largest/smallest over μ ≤ 2, β0 and β1", "",
-          _f8_collapse),
-    Claim("F8b", "4.4", ("fig08",), "W2 of the tangential networks is much larger for small μ.",
-          "mean W2β0_t and W2β1_t of the smallest over the largest μ > 0", "ratio_at_least",
-          "ratio ≥ 10, β0 and β1", "", _f8_small_mu),
-    Claim("F8c", "4.4", ("fig08",), "For large μ, W2 of the tangential networks is much "
-          "smaller than that of the normal ones.", "mean W2 normal over tangential at the "
-          "largest μ, β0 and β1", "ratio_at_least", "ratio ≥ 2, β0 and β1", "", _f8_large_mu),
-    Claim("F8d", "4.4", ("fig08",), "The bottleneck distance is 2–3 orders of magnitude smaller "
-          "than W2.", "median W2/bottleneck over all frame pairs at the zoom rate, and the "
-          "largest ratio the definitions allow, √(2(n_A + n_B)) for diagrams of n_A and n_B "
-          f"points, at N = {PAPER_N}", "ratio_at_least",
-          f"median ratio ≥ {PAPER_BOTTLENECK_RATIO:g}; paper inconsistent where the bound at "
-          f"N = {PAPER_N} is below {PAPER_BOTTLENECK_RATIO:g}", "10² – 10³", _f8_bottleneck),
-    Claim("F9a", "4.4", ("fig09",), "Events in E_k/E_p are captured by peaks of W2β0_t.",
-          "largest W2β0_t among the frame pairs overlapping each event (μ = 1e-4, 0.1) against "
-          "the 90 % quantile of the pairs outside events", "peaks_coincide",
-          "at least 2/3 of the events above the quantile", "", _f9_peaks),
-    Claim("F9b", "4.4", ("fig09",), "W2β0_t for μ = 1e-4 is orders of magnitude larger than "
-          "for μ = 0.1.", "median W2β0_t of μ = 1e-4 over that of μ = 0.1", "ratio_at_least",
-          "ratio ≥ 10", "orders of magnitude", _f9_ratio),
-]
+def _claim(entry: Mapping) -> Claim:
+    q = dict(entry["quantity"])
+    kind, text = q.pop("kind"), q.pop("text", None)
+    c = dict(entry["criterion"])
+    name, note = c.pop("name"), c.pop("note", "")
+    if kind not in QUANTITIES:
+        raise ValueError(f"claims.yaml: claim {entry['id']}: quantity kind {kind!r} is not one "
+                         f"of {', '.join(sorted(QUANTITIES))}")
+    if name not in CRITERIA:
+        raise ValueError(f"claims.yaml: claim {entry['id']}: criterion {name!r} is not one of "
+                         f"{', '.join(sorted(CRITERIA))}")
+    names = {**TEXT_CONSTANTS, **q, **c}
+    if text is None:
+        text = QUANTITIES[kind].text(**q)
+    return Claim(id=str(entry["id"]), section=str(entry["section"]),
+                 figures=tuple(entry["figures"]),
+                 statement=str(entry["statement"]).format(**names),
+                 quantity=str(text).format(**names),
+                 criterion=Criterion(name, c, str(note).format(**names)),
+                 paper=str(entry.get("paper", "")).format(**names), kind=kind, params=q,
+                 needs=tuple(entry.get("needs", ("zoom_rate", "size"))))
 
-_W = "window average (window_averages.csv) per μ > 0"
-_WS = "window average divided by C/C1 (force per particle) per μ > 0"
-_WINDOW = [
-    Claim("F10a", "5", ("fig10",), "The normal force F_n increases with μ up to μ ≈ 0.3 and is "
-          "constant for larger μ.", f"F_n, {_W}; {WIN_SIGMA}", "rises_then_flat",
-          f"μ ≤ 0.3: {RISE}; μ ≥ 0.3: {CONST}", "", _win(rises_then_flat, "F_n", log=True)),
-    Claim("F10b", "5", ("fig10",), "The scaled normal force F_n C/C1 stays essentially "
-          "constant.", f"F_n C/C1 per μ > 0; {WIN_SIGMA}", "constant_with_mu", CONST, "C1 = 6",
-          _win(constant_with_mu, "F_n", scaled=True)),
-    Claim("F10c", "5", ("fig10",), "For larger μ, F_t/μ decreases approximately as 1/μ.",
-          f"F_t/μ, {_W}, μ ≥ 0.1; {WIN_SIGMA}", "slope_between",
-          "log-log slope against μ with its 2σ interval inside [−1.3, −0.7]", "∝ 1/μ",
-          _win(_slope_mu(-1.3, -0.7), "F_t/mu", mu_min=0.1)),
-    Claim("F10d", "5", ("fig10",), "The same 1/μ decrease holds for F_t C/C1.",
-          f"F_t/μ × C/C1, μ ≥ 0.1; {WIN_SIGMA}", "slope_between",
-          "log-log slope with its 2σ interval inside [−1.3, −0.7]", "∝ 1/μ",
-          _win(_slope_mu(-1.3, -0.7), "F_t/mu", scaled=True, mu_min=0.1)),
-    Claim("F10e", "5", ("fig10",), "For the smallest μ, F_t/μ decreases more slowly than 1/μ "
-          "(many sliding contacts).", f"F_t/μ, {_W}, μ ≤ 0.01; {WIN_SIGMA}", "slope_between",
-          "log-log slope with its 2σ interval inside [−0.7, −0.1] (decreasing, slower than "
-          "1/μ: flat data fail as 1/μ does)", "slower than 1/μ",
-          _win(_slope_mu(-0.7, -0.1), "F_t/mu", mu_max=0.01)),
-    Claim("F11a", "5", ("fig11",), "The normal-force networks change less from frame to frame "
-          "as μ grows (W2β0_n).", f"W2β0_n, {_WS}; {WIN_SIGMA}", "falls_with_mu", FALL, "",
-          _win(falls_with_mu, "W2b0_n", scaled=True, log=True)),
-    Claim("F11b", "5", ("fig11",), "Likewise for the loops (W2β1_n).",
-          f"W2β1_n, {_WS}; {WIN_SIGMA}", "falls_with_mu", FALL, "",
-          _win(falls_with_mu, "W2b1_n", scaled=True, log=True)),
-    Claim("F12a", "5", ("fig12",), "The tangential networks change much more for small μ "
-          "(W2β0_t falls with μ).", f"W2β0_t, {_WS}; {WIN_SIGMA}", "falls_with_mu", FALL, "",
-          _win(falls_with_mu, "W2b0_t", scaled=True, log=True)),
-    Claim("F12b", "5", ("fig12",), "Likewise for the loops (W2β1_t).",
-          f"W2β1_t, {_WS}; {WIN_SIGMA}", "falls_with_mu", FALL, "",
-          _win(falls_with_mu, "W2b1_t", scaled=True, log=True)),
-    Claim("F14a", "App. B", ("fig14",), "TP0_n (normalised by F_n) decreases with μ for "
-          "μ ≲ 0.3 and is constant above.", f"TP0_n per particle, {_W}; {WIN_SIGMA}",
-          "falls_then_flat", f"μ ≤ 0.3: {FALL}; μ ≥ 0.3: {CONST}", "",
-          _win(falls_then_flat, "TP0_n", log=True)),
-    Claim("F14b", "App. B", ("fig14",), "TP1_n (normalised by F_n) decreases with μ for "
-          "μ ≲ 0.3 and is constant above.", f"TP1_n per particle, {_W}; {WIN_SIGMA}",
-          "falls_then_flat", f"μ ≤ 0.3: {FALL}; μ ≥ 0.3: {CONST}", "",
-          _win(falls_then_flat, "TP1_n", log=True)),
-    Claim("F14c", "App. B", ("fig14",), "Scaled by C/C1, TP0_n is constant within the error "
-          "bars.", f"TP0_n, {_WS}; {WIN_SIGMA}", "constant_with_mu", CONST, "",
-          _win(constant_with_mu, "TP0_n", scaled=True)),
-    Claim("F14d", "App. B", ("fig14",), "Scaled by C/C1, TP1_n is constant within the error "
-          "bars.", f"TP1_n, {_WS}; {WIN_SIGMA}", "constant_with_mu", CONST, "",
-          _win(constant_with_mu, "TP1_n", scaled=True)),
-    Claim("F15a", "App. B", ("fig15",), "TP0_t decreases continuously as μ grows.",
-          f"TP0_t, {_WS}; {WIN_SIGMA}", "falls_with_mu", FALL, "",
-          _win(falls_with_mu, "TP0_t", scaled=True, log=True)),
-    Claim("F15b", "App. B", ("fig15",), "TP1_t decreases continuously as μ grows.",
-          f"TP1_t, {_WS}; {WIN_SIGMA}", "falls_with_mu", FALL, "",
-          _win(falls_with_mu, "TP1_t", scaled=True, log=True)),
-    Claim("F16a", "App. C", ("fig16",), "The number of components of the normal network N_G0_n "
-          "is essentially constant.", f"N_G0_n per particle, {_W}; {WIN_SIGMA}",
-          "constant_with_mu", CONST, "", _win(constant_with_mu, "NG0_n")),
-    Claim("F16b", "App. C", ("fig16",), "The number of loops N_G1_n decreases with μ for "
-          "μ ≲ 0.3.", f"N_G1_n per particle, {_W}, μ ≤ 0.3; {WIN_SIGMA}", "falls_with_mu", FALL,
-          "", _win(falls_with_mu, "NG1_n", mu_max=0.3, log=True)),
-    Claim("F16c", "App. C", ("fig16",), "The number of components of the tangential network "
-          "N_G0_t increases with μ.", f"N_G0_t per particle, {_W}; {WIN_SIGMA}",
-          "rises_with_mu", RISE, "", _win(rises_with_mu, "NG0_t", log=True)),
-    Claim("F16d", "App. C", ("fig16",), "The tangential loops N_G1_t behave as the normal ones: "
-          "decreasing for μ ≲ 0.3.", f"N_G1_t per particle, {_W}, μ ≤ 0.3; {WIN_SIGMA}",
-          "falls_with_mu", FALL, "", _win(falls_with_mu, "NG1_t", mu_max=0.3, log=True)),
-    Claim("F17a", "App. C", ("fig17",), "Lifespans of the normal-force components are "
-          "essentially μ-independent.", f"L0_n, {_WS}; {WIN_SIGMA}", "constant_with_mu", CONST,
-          "", _win(constant_with_mu, "L0_n", scaled=True)),
-    Claim("F17b", "App. C", ("fig17",), "Lifespans of the normal-force loops grow for μ ≲ 0.3.",
-          f"L1_n, {_WS}, μ ≤ 0.3; {WIN_SIGMA}", "rises_with_mu", RISE, "",
-          _win(rises_with_mu, "L1_n", scaled=True, mu_max=0.3, log=True)),
-    Claim("F18a", "App. C", ("fig18",), "Lifespans of the tangential components decrease as μ "
-          "grows.", f"L0_t, {_WS}; {WIN_SIGMA}", "falls_with_mu", FALL, "",
-          _win(falls_with_mu, "L0_t", scaled=True, log=True)),
-    Claim("F18b", "App. C", ("fig18",), "Lifespans of the tangential loops decrease as μ grows.",
-          f"L1_t, {_WS}; {WIN_SIGMA}", "falls_with_mu", FALL, "",
-          _win(falls_with_mu, "L1_t", scaled=True, log=True)),
-]
 
-CLAIMS: list[Claim] = [*_TABLE1, *_LOADING, *_EVENTS, *_DISTANCES, *_WINDOW]
+def load_claims(path: str | Path | None = None) -> list[Claim]:
+    """The registry: every claim of claims.yaml (beside this module unless `path`)."""
+    import yaml
+
+    path = Path(__file__).with_name("claims.yaml") if path is None else Path(path)
+    return [_claim(e) for e in yaml.safe_load(Path(path).read_text())["claims"]]
+
+
+CLAIMS: list[Claim] = load_claims()
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1765,7 +1638,7 @@ def claims_table(inputs: RunData, claims: Sequence[Claim] | None = None,
             why = ""
         rows.append({"id": c.id, "section": c.section, "figure": figure_text(c.figures),
                      "statement": c.statement, "quantity": c.quantity,
-                     "criterion": f"{c.function}: {c.criterion}", "paper": c.paper,
+                     "criterion": f"{c.function}: {c.criterion.text}", "paper": c.paper,
                      "run": v.value, "verdict": v.verdict, "why": why,
                      "command": next((commands[f][0] for f in c.figures if f in commands), ""),
                      "cost": next((commands[f][1] for f in c.figures if f in commands), ""),

@@ -8,8 +8,16 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from packings.layout import (label, mu_labels, realisation, realisation_dir, seed_zoom_runs,
-                             seeds, windows_only, zoom_runs)
+from packings.layout import (
+    label,
+    mu_labels,
+    realisation,
+    realisation_dir,
+    seed_zoom_runs,
+    seeds,
+    windows_only,
+    zoom_runs,
+)
 
 
 def _physics(config: dict, mu: float) -> dict:
