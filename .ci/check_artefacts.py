@@ -24,8 +24,13 @@ if claims.is_file() and claims.stat().st_size:
     verdicts = {"holds", "fails", "not resolved here", "paper inconsistent"}
     odd = table[~table["verdict"].isin(verdicts)
                 | ((table["verdict"] != "holds") & table["why"].fillna("").eq(""))]
-    if len(table) < 20 or len(odd):
-        print(f"claims table: {len(table)} rows, {len(odd)} without a valid verdict or reason",
+    columns = ["id", "section", "figure", "statement", "quantity", "criterion", "paper", "run",
+               "verdict", "why", "command", "cost", "n_realisations"]
+    no_command = table[~table["command"].fillna("").str.startswith("snakemake --cores 2")] \
+        if "command" in table else table
+    if len(table) < 20 or len(odd) or list(table.columns) != columns or len(no_command):
+        print(f"claims table: {len(table)} rows, {len(odd)} without a valid verdict or reason, "
+              f"columns {list(table.columns)}, {len(no_command)} without a command",
               file=sys.stderr)
         bad.append(claims)
     print("claims: " + ", ".join(f"{v} {n}" for v, n in table["verdict"].value_counts().items()))
