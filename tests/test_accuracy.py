@@ -97,6 +97,6 @@ def test_run_knob_preparation_uses_the_presets_preparation_and_loading_rate(tmp_
     try:
         df = study.run_knob("preparation", cfg, [], str(tmp_path / "p.csv"))
     finally:
-        limit_threads(None)  # the rule's cap is for its own process, not the test session
+        limit_threads(None)  # the rule's cap is for its own process, not for pytest's
     assert (tmp_path / "p.csv").exists()
     assert set(df["setting"]) == {"random+quenched", "random+quenched mu=0.1"}

@@ -1520,8 +1520,7 @@ class Criterion:
 
     @property
     def text(self) -> str:
-        params = {k: v for k, v in self.params.items()}
-        return CRITERION_TEXT[self.name](**params) + (f"; {self.note}" if self.note else "")
+        return CRITERION_TEXT[self.name](**self.params) + (f"; {self.note}" if self.note else "")
 
 
 @dataclass(frozen=True)

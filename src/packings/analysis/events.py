@@ -257,13 +257,18 @@ def events_of_series(series: pd.DataFrame, params: EventParams | None = None) ->
     return detect_events(series["p"], series["ek_ep"], series["strain"], params)
 
 
+def _largest_event(events: pd.DataFrame):
+    """The row of the event with the largest jump (transients left out), or None."""
+    ev = events[events["kind"] == "event"] if len(events) and "kind" in events else events
+    return ev.loc[ev["jump"].astype(float).idxmax()] if len(ev) else None
+
+
 def event_frames(frames: pd.DataFrame, events: pd.DataFrame) -> tuple[int, int] | None:
     """Frames (A, B) around the whole largest event: the last frame at or before its start and
     the first at or after its end (the decay included). Falls back on the frame pair with most
     lost contacts when there is no event table or no event."""
-    ev = events[events["kind"] == "event"] if len(events) and "kind" in events else events
-    if len(ev) and len(frames) >= 2 and "step" in frames:
-        e = ev.loc[ev["jump"].astype(float).idxmax()]
+    e = _largest_event(events)
+    if e is not None and len(frames) >= 2 and "step" in frames:
         strain = frames["strain"].to_numpy(float)
         a = int(np.searchsorted(strain, float(e["strain_start"]), side="right")) - 1
         b = int(np.searchsorted(strain, float(e["strain_end"]), side="left"))
@@ -276,10 +281,9 @@ def event_frames(frames: pd.DataFrame, events: pd.DataFrame) -> tuple[int, int] 
 def peak_frame(frames: pd.DataFrame, events: pd.DataFrame) -> int | None:
     """The first frame at or after the peak of the largest event: with the frame before its
     start it brackets the rearrangement alone, before the decay recompresses the packing."""
-    ev = events[events["kind"] == "event"] if len(events) and "kind" in events else events
-    if not len(ev) or len(frames) < 2 or "strain_peak" not in ev:
+    e = _largest_event(events)
+    if e is None or len(frames) < 2 or "strain_peak" not in e:
         return None
-    e = ev.loc[ev["jump"].astype(float).idxmax()]
     strain = frames["strain"].to_numpy(float)
     k = min(int(np.searchsorted(strain, float(e["strain_peak"]), side="left")), len(frames) - 1)
     return int(frames["frame"].iloc[k])

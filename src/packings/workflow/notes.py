@@ -102,10 +102,10 @@ def _wildcards(text: str) -> dict[str, float]:
     return out
 
 
-def target_costs(config: Mapping, target: str) -> list:
-    """The cost model's rules (:func:`cost.rule_costs`) that `snakemake <target>` runs from
-    an empty results folder: the DEM and topology rules its figure's inputs come from, at the
-    zoom rate (Fig. 6: mu = 0.1 at every rate)."""
+def target_costs(config: Mapping, target: str, costs: list | None = None) -> list:
+    """The cost model's rules (`costs`, default :func:`cost.rule_costs` of `config`) that
+    `snakemake <target>` runs from an empty results folder: the DEM and topology rules its
+    figure's inputs come from, at the zoom rate (Fig. 6: mu = 0.1 at every rate)."""
     from packings.figures import FIGURES
 
     spec = FIGURES.get(target, {})
@@ -113,7 +113,7 @@ def target_costs(config: Mapping, target: str) -> list:
     rules = set().union(*(_RULES_OF_INPUT.get(k, set()) for k in keys)) if keys else set()
     zr = float(config["zoom"]["strain_rate"])
     picked = []
-    for c in cost.rule_costs(dict(config)):
+    for c in cost.rule_costs(dict(config)) if costs is None else costs:
         if c.rule not in rules:
             continue
         wc = _wildcards(c.wildcards)
@@ -135,11 +135,12 @@ def claim_commands(config: Mapping, preset_file: str | None = None,
     out = {}
     from packings.figures import FIGURES
 
+    try:
+        costs = cost.rule_costs(dict(config))  # once, then picked per target
+    except (KeyError, TypeError, ValueError):
+        return out
     for target in FIGURES:
-        try:
-            seconds = cost._makespan(target_costs(config, target), slots)
-        except (KeyError, TypeError, ValueError):
-            continue
+        seconds = cost._makespan(target_costs(config, target, costs), slots)
         out[target] = (f"{lead} {target}", f"~{human_duration(seconds)}" if seconds > 0
                        else "seconds")
     return out
