@@ -47,6 +47,25 @@ def test_the_command_line_gives_seeds_as_text():
     assert config["seeds"] == [1, 2, 3]
 
 
+def test_numbers_inside_a_command_line_mapping_are_numbers_again():
+    """`--config 'zoom={run_in_strain: 0.0}'` reaches the Snakefile as {'run_in_strain': '0.0'}:
+    it must validate as the preset file's 0.0 would; 1e-5 (text in YAML 1.1) stays text, so the
+    schema's message names it, and true/false become booleans, not 'yes'-style words."""
+    config = {"zoom": {"run_in_strain": "0.0", "extra_rates": ["1.0e-4", "2"], "name": "yes"},
+              "loading": {"strain_rate": "1e-5"}, "preset": "x", "seed": 7,
+              "flags": {"on": "true", "off": "False"}}
+    normalise_command_line(config)
+    assert config["zoom"] == {"run_in_strain": 0.0, "extra_rates": [1.0e-4, 2], "name": "yes"}
+    assert isinstance(config["zoom"]["run_in_strain"], float)
+    assert config["loading"]["strain_rate"] == "1e-5"
+    assert config["flags"] == {"on": True, "off": False}
+    normalised = {"zoom": {"run_in_strain": "0.0"}}
+    normalise_command_line(normalised)
+    assert validate(normalised, SCHEMA)["zoom"]["run_in_strain"] == 0.0
+    with pytest.raises(ConfigError, match=r"loading\.strain_rate.*1\.0e-5"):
+        validate({"loading": {"strain_rate": "1e-5"}}, SCHEMA)
+
+
 def test_a_realisations_rules_depend_on_its_seed_only():
     """Adding a seed reruns nothing of the others: a per-seed rule's params are those of its
     own realisation, whatever the list."""

@@ -38,10 +38,31 @@ def load_preset(configfile: str | Path | None = None, base: str | Path | None = 
     return validate(config, preset_schema(), what=str(configfile or base))
 
 
+def _yaml_number(text: str):
+    """What a preset file would have made of `text`: a number or true/false, else the text."""
+    stripped = text.strip()
+    if stripped.lower() in ("true", "false"):
+        return stripped.lower() == "true"
+    try:
+        value = yaml.safe_load(stripped)
+    except yaml.YAMLError:
+        return text
+    return value if isinstance(value, (int, float)) and not isinstance(value, bool) else text
+
+
+def _numbers_back(value):
+    if isinstance(value, dict):
+        return {k: _numbers_back(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_numbers_back(v) for v in value]
+    return _yaml_number(value) if isinstance(value, str) else value
+
+
 def normalise_command_line(config: dict) -> None:
-    """Snakemake reads `--config 'seeds=[1,2,3]'` as a list of strings: integer text back to
-    integers (anything else is left for the schema to name)."""
-    seeds = config.get("seeds")
-    if isinstance(seeds, list):
-        config["seeds"] = [int(s) if isinstance(s, str) and s.strip().isdigit() else s
-                           for s in seeds]
+    """Snakemake reads the values inside a `--config` list or mapping as text
+    (`'seeds=[1,2,3]'`: three strings; `'zoom={run_in_strain: 0.0}'`: the string '0.0'). Text
+    that a preset file would read as a number (or true/false) becomes that number again;
+    anything else (e.g. 1e-5, which YAML 1.1 reads as text) is left for the schema to name."""
+    for key, value in config.items():
+        if isinstance(value, (dict, list)):
+            config[key] = _numbers_back(value)
