@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from importlib import resources
 from io import StringIO
@@ -19,6 +20,15 @@ def reference_table1() -> pd.DataFrame:
     """The paper's Table 1 (shipped as package data)."""
     text = resources.files("packings").joinpath("data/table1_reference.csv").read_text()
     return pd.read_csv(StringIO(text))
+
+
+@functools.cache
+def reference_column(name: str) -> np.ndarray:
+    """One column of the paper's Table 1 as a read-only float array, read once per process
+    (the cost model asks for it for every rule's runtime request)."""
+    values = reference_table1()[name].to_numpy(float)
+    values.flags.writeable = False
+    return values
 
 
 def pz_row(series: pd.DataFrame) -> pd.Series:

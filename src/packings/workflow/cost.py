@@ -94,12 +94,12 @@ def rule_costs(config: dict, use_pilot: bool = True) -> list[RuleCost]:
     hardware like this machine's (DEM rules), else from the reference constants above."""
     from dataclasses import replace
 
-    full = {(c.rule, c.wildcards): c.seconds for c in _model_costs(config)}
     costs = [replace(c, seed=seed) for seed in wf.seeds(config)
              for c in _model_costs(wf.realisation(config, seed))]
     pilot = _pilot(config) if use_pilot else None
     if pilot is None:
         return costs
+    full = {(c.rule, c.wildcards): c.seconds for c in _model_costs(config)}
     from packings.workflow.pilot import predictions
 
     hours = predictions(config, pilot).set_index("rule")["predicted_hours"].to_dict()
@@ -142,10 +142,9 @@ def _dem_rule_name(c: RuleCost) -> str:
 
 
 def _phi_pz(mu: float) -> float:
-    from packings.analysis.tables import reference_table1
+    from packings.analysis.tables import reference_column
 
-    ref = reference_table1()
-    return float(np.interp(mu, ref["mu"].to_numpy(float), ref["phi_pz"].to_numpy(float)))
+    return float(np.interp(mu, reference_column("mu"), reference_column("phi_pz")))
 
 
 def _model_costs(config: dict) -> list[RuleCost]:

@@ -15,7 +15,6 @@ speeds; frames and series rows at the cost model's constants.
 
 from __future__ import annotations
 
-import functools
 import json
 import math
 import os
@@ -53,17 +52,11 @@ def _max_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-@functools.cache
-def _table1_phi_j() -> tuple[np.ndarray, np.ndarray]:
-    from importlib import resources
-
-    table = pd.read_csv(resources.files("packings").joinpath("data/table1_reference.csv"))
-    return table["mu"].to_numpy(float), table["phi_j"].to_numpy(float)
-
-
 def _phi_j(mu: float) -> float:
     """φ_j of the paper's Table 1 at μ (linear in log10 μ between its rows; μ = 0 its own)."""
-    mus, phis = _table1_phi_j()
+    from packings.analysis.tables import reference_column
+
+    mus, phis = reference_column("mu"), reference_column("phi_j")
     if mu <= 0.0:
         return float(phis[mus == 0.0][0])
     pos = mus > 0
