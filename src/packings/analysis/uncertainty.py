@@ -4,10 +4,10 @@ A pressure window's frames are correlated (consecutive frames share most contact
 standard deviation of the frames over sqrt(n) understates how well the window's mean is known,
 and independent realisations differ by more than the frames of one do. Two estimates:
 
-- :func:`batch_means`: one realisation. The series, less its straight line in frame index (the
-  window's mean over a trend with p is fixed by the window, its noise is not), is cut into
-  `blocks` consecutive blocks; the standard error is the spread of the block means over
-  sqrt(blocks), with blocks - 1 degrees of freedom. Block means of blocks much longer than the
+- :func:`batch_means`: one realisation. The series is cut into `blocks` consecutive blocks;
+  the standard error is the spread of the block means over sqrt(blocks), with blocks - 1
+  degrees of freedom. It is not detrended: a trend with p inside the window widens the error
+  rather than being taken for signal. Block means of blocks much longer than the
   correlation time are nearly independent (tested on AR(1) series: the 95 % interval covers
   the truth in 90-98 % of trials for n = 200 frames and lag-1 correlation up to 0.8).
 - :func:`seed_error`: k >= 3 realisations: the seed-to-seed standard deviation over sqrt(k),
@@ -51,7 +51,7 @@ def decision_sigma(se: float, dof: float) -> float:
     return float(se * stats.t.ppf(0.975, dof) / 2.0)
 
 
-def batch_means(values, blocks: int = BLOCKS, detrend: bool = False) -> MeanError:
+def batch_means(values, blocks: int = BLOCKS) -> MeanError:
     """Mean of a correlated series and its batch-means standard error (module docstring);
     NaN error with fewer than 2 values per block."""
     v = np.asarray(values, dtype=float).ravel()
@@ -61,11 +61,7 @@ def batch_means(values, blocks: int = BLOCKS, detrend: bool = False) -> MeanErro
     mean = float(v.mean())
     if v.size < 2 * blocks:
         return MeanError(mean, math.nan, 0)
-    resid = v
-    if detrend:
-        x = np.arange(v.size, dtype=float)
-        resid = v - np.polyval(np.polyfit(x, v, 1), x)
-    means = np.array([b.mean() for b in np.array_split(resid, blocks)])
+    means = np.array([b.mean() for b in np.array_split(v, blocks)])
     return MeanError(mean, float(means.std(ddof=1) / math.sqrt(blocks)), blocks - 1)
 
 
