@@ -37,8 +37,8 @@ def test_lower_layers_never_import_the_workflow_figures_or_cli():
 
     src = ROOT / "src/packings"
     lower = [src / "io.py", src / "lock.py", src / "config.py", src / "export.py", src / "layout.py",
-             *(src / "dem").glob("*.py"), *(src / "topology").glob("*.py"),
-             *(src / "analysis").glob("*.py")]
+             *(src / "dem").rglob("*.py"), *(src / "topology").rglob("*.py"),
+             *(src / "analysis").rglob("*.py")]
     upper = ("packings.workflow", "packings.figures", "packings.cli", "packings.commands")
     bad = []
     for path in lower:
@@ -50,3 +50,41 @@ def test_lower_layers_never_import_the_workflow_figures_or_cli():
                 names = [a.name for a in node.names]
             bad += [f"{path.relative_to(src)}: {n}" for n in names if n.startswith(upper)]
     assert not bad, bad
+
+
+def _module_imports() -> dict[str, set[str]]:
+    """Every module of the package -> the package modules it imports (at the top or inside a
+    function; `from a import b` counts as importing a.b where b is a module)."""
+    src = ROOT / "src"
+    paths = {}
+    for path in (src / "packings").rglob("*.py"):
+        parts = list(path.relative_to(src).with_suffix("").parts)
+        paths[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    graph = {}
+    for name, path in paths.items():
+        package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
+        out = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                out |= {a.name for a in node.names}
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:
+                    up = package.split(".")[: len(package.split(".")) - node.level + 1]
+                    base = ".".join(up + ([base] if base else []))
+                out |= {f"{base}.{a.name}" if f"{base}.{a.name}" in paths else base
+                        for a in node.names}
+        graph[name] = {m for m in out if m in paths and m != name}
+    return graph
+
+
+def test_no_import_cycle_between_the_package_modules():
+    import graphlib
+
+    graph = _module_imports()
+    assert "packings.io" in graph["packings.export"]  # the walk sees imports at all
+    try:
+        order = list(graphlib.TopologicalSorter(graph).static_order())
+    except graphlib.CycleError as exc:
+        raise AssertionError("import cycle: " + " -> ".join(exc.args[1])) from None
+    assert set(order) == set(graph)

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from packings.cli import main
-from packings.export import SPECIES, contacts_path, describe_frames, parse_frame_spec
-from packings.io import n_frames, read_frame, read_series, write_extxyz
+from packings.export import SPECIES, contacts_path, describe_frames, parse_frame_spec, write_extxyz_frame
+from packings.io import n_frames, read_frame, read_series
 
 SCENE = """\
 particles: {count: 30, diameter_min: 0.5, diameter_max: 1.5, seed: 3}
@@ -96,10 +96,11 @@ def test_stdout_and_single_frame(run, tmp_path, capsys, monkeypatch):
     lines = captured.out.splitlines()
     assert lines[0] == str(N) and len(lines) == N + 2 and lines[2].startswith(f"{SPECIES} ")
     assert "stdout" in captured.err and not (tmp_path / "-").exists()
-    # the former interface: --frame K, one frame; io.write_extxyz writes the same block
+    # the former interface: --frame K, one frame: the block write_extxyz_frame writes
     assert main(["export", str(run), "-o", "one.xyz", "--frame", "1"]) == 0
-    write_extxyz(read_frame(run, 1), tmp_path / "io.xyz")
-    assert (tmp_path / "one.xyz").read_text() == (tmp_path / "io.xyz").read_text()
+    with open(tmp_path / "frame.xyz", "w") as fh:
+        write_extxyz_frame(read_frame(run, 1), fh)
+    assert (tmp_path / "one.xyz").read_text() == (tmp_path / "frame.xyz").read_text()
     # --format wins over the extension
     assert main(["export", str(run), "-o", "traj.txt", "--format", "dump"]) == 0
     assert (tmp_path / "traj.txt").read_text().startswith("ITEM: TIMESTEP")

@@ -90,6 +90,22 @@ def test_every_figure_reads_every_realisation():
     assert inputs["fig10"]["window"] == ["results/smoke/analysis/window_averages.csv"]
 
 
+def test_a_figure_rule_takes_exactly_the_inputs_its_figure_reads():
+    """From the one registry: the keys its function reads, for the mu and rates it names."""
+    from packings.figures import FIGURES, inputs_of
+
+    cfg = load_preset(SMOKE, base=ROOT / "config.yaml")
+    inputs = wf.figure_inputs(cfg, "results/smoke")
+    assert set(inputs) == set(FIGURES) - {"table1"}
+    for name, kinds in inputs.items():
+        assert list(kinds) == inputs_of(name), name
+    assert "zoom_frames" not in inputs["fig07"]
+    fig07_mu = {re.search(r"_mu([^_]+)_", p).group(1) for p in inputs["fig07"]["zoom_series"]}
+    assert fig07_mu == {"0.0001", "0.1", "1"}
+    fig06_rates = {re.search(r"_rate([^_]+)_", p).group(1) for p in inputs["fig06"]["zoom_series"]}
+    assert len(fig06_rates) == 1 + len(cfg["zoom"]["extra_rates"])
+
+
 def test_estimates_cover_every_realisation():
     cfg = load_preset(SMOKE, base=ROOT / "config.yaml")
     one = cost.rule_costs(cfg, use_pilot=False)

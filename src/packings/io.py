@@ -535,18 +535,6 @@ def create_diagrams_file(path: str | Path) -> h5py.File:
     return h5py.File(path, "w")
 
 
-def write_extxyz(frame: dict, path: str | Path) -> None:
-    """Write one frame (as `read_frame` returns it) as extended XYZ (OVITO, ParaView); see
-    `packings.export.write_extxyz_frame` for the columns."""
-    from packings.export import write_extxyz_frame
-
-    path = Path(path)
-    tmp = path.with_name(path.name + ".part")
-    with open(tmp, "w") as fh:
-        write_extxyz_frame(frame, fh)
-    tmp.replace(path)
-
-
 # ---- checkpoints ------------------------------------------------------------------------------
 _STATE_ARRAYS = ("x", "v", "omega", "force", "torque", "virial", "pairs", "spring", "sliding")
 _STATE_SCALARS = ("t", "strain", "L", "L0", "step")

@@ -10,8 +10,7 @@ import numpy as np
 import pandas as pd
 
 from packings.config import ConfigError
-from packings.dem.protocol import Interrupted
-from packings.dem.state import State
+from packings.dem.state import Interrupted, State
 
 CSV_COLUMNS = ("x", "y", "z", "d", "vx", "vy", "vz", "wx", "wy", "wz")
 

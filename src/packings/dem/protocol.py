@@ -13,7 +13,7 @@ from packings.config import ConfigError
 from packings.dem.kernels import describe
 from packings.dem.runtime import ThreadGovernor
 from packings.dem.simulation import Simulation
-from packings.dem.state import Sink
+from packings.dem.state import Interrupted, Sink  # noqa: F401  (Interrupted: raised here)
 
 
 class UnreachableStop(ConfigError):
@@ -289,10 +289,6 @@ class _PressureWatch:
                 f"approached: p has stayed below {self.best:.4g} (its highest, at phi "
                 f"{self.phi:.5f}) for a strain of {STALL_STRAIN:g}, to phi "
                 f"{sim.state.phi():.5f} and p {p:.4g}; the run ends here")
-
-
-class Interrupted(Exception):
-    """The run stopped at a checkpoint on request (SIGTERM/SIGINT); rerun to continue."""
 
 
 def run_protocol(sim: Simulation, protocol: list[dict], output: dict, sink: Sink | None,

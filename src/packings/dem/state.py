@@ -10,6 +10,10 @@ from typing import Protocol
 import numpy as np
 
 
+class Interrupted(Exception):
+    """The run stopped at a checkpoint on request (SIGTERM/SIGINT); rerun to continue."""
+
+
 class NumericalError(RuntimeError):
     """The state became non-finite or unphysical; the message names particle, step, quantity."""
 

@@ -64,40 +64,66 @@ Zoom figures use the base zoom rate ``zoom.strain_rate`` (fig06: every rate of m
 
 from __future__ import annotations
 
+import importlib
 import warnings
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
-from . import averages, classical, table, topo
-from .topo import toy_annotation, toy_example
-
+# The one registry of the artefacts: the function that draws each (module.function, imported
+# only when drawn, so that reading the registry costs no plotting library), the input keys it
+# reads, and which runs' files those are: `mu` (None: every mu of the preset) and `rates`
+# ("zoom": the base zoom rate; "every": every zoom rate of those mu). The workflow's figure
+# rules (`packings.workflow.figure_inputs`) and the cost of a target (`workflow.notes`) read it.
 FIGURES: dict[str, dict] = {
-    "table1": {"func": table.table1, "needs": ["table1"], "optional": [],
-               "formats": ("md", "csv")},
-    "fig01": {"func": topo.fig01, "needs": [], "optional": []},
-    "fig02": {"func": classical.fig02, "needs": ["load_series"], "optional": []},
-    "fig03": {"func": topo.fig03, "needs": ["load_measures"], "optional": []},
-    "fig04": {"func": classical.fig04, "needs": ["zoom_series"], "optional": ["zoom_events"]},
-    "fig05": {"func": classical.fig05, "needs": ["zoom_frames", "event_particles"],
-              "optional": ["zoom_series"]},
-    "fig06": {"func": classical.fig06, "needs": ["zoom_series"], "optional": []},
-    "fig07": {"func": classical.fig07, "needs": ["zoom_series"], "optional": []},
-    "fig08": {"func": topo.fig08, "needs": ["zoom_distances"], "optional": []},
-    "fig09": {"func": topo.fig09, "needs": ["zoom_distances", "zoom_series"], "optional": []},
-    "fig10": {"func": averages.fig10, "needs": ["window"], "optional": []},
-    "fig11": {"func": averages.fig11, "needs": ["window"], "optional": []},
-    "fig12": {"func": averages.fig12, "needs": ["window"], "optional": []},
-    "fig13": {"func": topo.fig13, "needs": ["load_measures"], "optional": []},
-    "fig14": {"func": averages.fig14, "needs": ["window"], "optional": []},
-    "fig15": {"func": averages.fig15, "needs": ["window"], "optional": []},
-    "fig16": {"func": averages.fig16, "needs": ["window"], "optional": []},
-    "fig17": {"func": averages.fig17, "needs": ["window"], "optional": []},
-    "fig18": {"func": averages.fig18, "needs": ["window"], "optional": []},
+    "table1": {"func": "table.table1", "needs": ["table1"], "formats": ("md", "csv")},
+    "fig01": {"func": "topo.fig01", "needs": []},
+    "fig02": {"func": "classical.fig02", "needs": ["load_series"]},
+    "fig03": {"func": "topo.fig03", "needs": ["load_measures"]},
+    "fig04": {"func": "classical.fig04", "needs": ["zoom_series"], "optional": ["zoom_events"]},
+    "fig05": {"func": "classical.fig05", "needs": ["zoom_frames", "event_particles"],
+              "optional": ["zoom_series"], "mu": (0.1,)},
+    "fig06": {"func": "classical.fig06", "needs": ["zoom_series"], "mu": (0.1,),
+              "rates": "every"},
+    "fig07": {"func": "classical.fig07", "needs": ["zoom_series"], "mu": (1e-4, 0.1, 1.0)},
+    "fig08": {"func": "topo.fig08", "needs": ["zoom_distances"]},
+    "fig09": {"func": "topo.fig09", "needs": ["zoom_distances", "zoom_series"],
+              "mu": (1e-4, 0.1)},
+    "fig10": {"func": "averages.fig10", "needs": ["window"]},
+    "fig11": {"func": "averages.fig11", "needs": ["window"]},
+    "fig12": {"func": "averages.fig12", "needs": ["window"]},
+    "fig13": {"func": "topo.fig13", "needs": ["load_measures"]},
+    "fig14": {"func": "averages.fig14", "needs": ["window"]},
+    "fig15": {"func": "averages.fig15", "needs": ["window"]},
+    "fig16": {"func": "averages.fig16", "needs": ["window"]},
+    "fig17": {"func": "averages.fig17", "needs": ["window"]},
+    "fig18": {"func": "averages.fig18", "needs": ["window"]},
 }
 for _spec in FIGURES.values():
+    _spec.setdefault("optional", [])
     _spec.setdefault("formats", ("pdf", "png"))
+    _spec.setdefault("mu", None)
+    _spec.setdefault("rates", "zoom")
 
 INPUT_KEYS = ("load_series", "load_measures", "zoom_series", "zoom_frames", "zoom_distances",
               "zoom_events", "window", "table1", "event_particles")
+
+
+def inputs_of(name: str) -> list[str]:
+    """The input keys artefact `name` reads (required, then optional)."""
+    spec = FIGURES[name]
+    return [*spec["needs"], *spec["optional"]]
+
+
+def _function(name: str):
+    module, func = FIGURES[name]["func"].split(".")
+    return getattr(importlib.import_module(f"packings.figures.{module}"), func)
+
+
+def __getattr__(attr: str):  # the toy example of Fig. 1, without importing it up front
+    if attr in ("toy_example", "toy_annotation"):
+        from packings.figures import topo
+
+        return getattr(topo, attr)
+    raise AttributeError(f"module 'packings.figures' has no attribute {attr!r}")
 
 
 def _paths(v) -> list[str]:
@@ -126,10 +152,10 @@ def make(name: str, inputs: Mapping[str, Sequence[str] | str] | None, outputs: S
     outputs = [str(o) for o in ([outputs] if isinstance(outputs, str) else outputs)]
     if not outputs:
         raise ValueError(f"{name}: no outputs given")
-    func: Callable = spec["func"]
+    func = _function(name)
     args = [_paths(inputs.get(k)) for k in spec["needs"]]
     kwargs = {k: _paths(inputs[k]) for k in spec["optional"] if k in inputs}
     func(*args, outputs, config or {}, **kwargs)
 
 
-__all__ = ["FIGURES", "INPUT_KEYS", "make", "toy_example", "toy_annotation"]
+__all__ = ["FIGURES", "INPUT_KEYS", "inputs_of", "make", "toy_example", "toy_annotation"]

@@ -163,47 +163,41 @@ def sim_mem_mb(n_particles: int) -> int:
 
 
 def figure_inputs(config: dict, results: str) -> dict[str, dict[str, list[str]]]:
-    """Input files of every figure rule, keyed by artefact name then by input kind: the
-    per-run tables of every realisation (seed-major), the ensemble's window averages."""
+    """Input files of every figure rule, keyed by artefact name then by input kind: exactly the
+    keys the figure registry (`packings.figures.FIGURES`) says each figure reads, for the mu and
+    rates it names; the per-run tables of every realisation (seed-major), the ensemble's window
+    averages."""
+    from packings.figures import FIGURES, inputs_of
+
     mus = mu_labels(config)
     zoom_rate = label(config["zoom"]["strain_rate"])
-    runs = zoom_runs(config)  # the first realisation's: every run
     per_seed = seed_zoom_runs(config)
     dirs = [realisation_dir(results, s) for s in seeds(config)]
     runs_of = dict(zip(dirs, per_seed.values(), strict=True))
 
     def pick(values):
+        if values is None:
+            return list(mus)
         return [m for m in mus if any(math.isclose(float(m), float(x)) for x in values)]
 
-    def load(values, what="series"):
-        return [f"{d}/analysis/load_mu{m}_{what}.csv" for d in dirs for m in pick(values)]
+    def files(key, picked, every_rate):
+        kind, _, what = key.partition("_")
+        if key == "window":
+            return [f"{results}/analysis/window_averages.csv"]
+        if key == "event_particles":  # the first realisation's event view
+            return [f"{dirs[0]}/analysis/event_particles.csv"] if picked else []
+        if kind == "load":
+            return [f"{d}/analysis/load_mu{m}_{what}.csv" for d in dirs for m in picked]
+        return [f"{d}/analysis/zoom_mu{m}_rate{r}_{what}.csv" for d in dirs for m, r in runs_of[d]
+                if m in picked and (every_rate or r == zoom_rate)]
 
-    def zoom(values, rates=(zoom_rate,), what="series"):
-        return [f"{d}/analysis/zoom_mu{m}_rate{r}_{what}.csv"
-                for d in dirs for m in pick(values) for r in rates if (m, r) in runs_of[d]]
-
-    all_mu = [float(m) for m in mus]
-    has01 = bool(pick([0.1]))
-    rates01 = [r for m, r in runs if math.isclose(float(m), 0.1)]
-    window = [f"{results}/analysis/window_averages.csv"]
-    figures = {
-        "fig01": {},
-        "fig02": {"load_series": load(all_mu)},
-        "fig03": {"load_measures": load(all_mu, "measures")},
-        "fig04": {"zoom_series": zoom(all_mu), "zoom_events": zoom(all_mu, what="events")},
-        "fig05": {"zoom_frames": zoom([0.1], what="frames"), "zoom_series": zoom([0.1]),
-                  "event_particles": [f"{dirs[0]}/analysis/event_particles.csv"]
-                  if has01 else []},
-        "fig06": {"zoom_series": zoom([0.1], rates=rates01)},
-        "fig07": {"zoom_series": zoom([1e-4, 0.1, 1.0]),
-                  "zoom_frames": zoom([1e-4, 0.1, 1.0], what="frames")},
-        "fig08": {"zoom_distances": zoom(all_mu, what="distances")},
-        "fig09": {"zoom_distances": zoom([1e-4, 0.1], what="distances"),
-                  "zoom_series": zoom([1e-4, 0.1])},
-        "fig13": {"load_measures": load(all_mu, "measures")},
-    }
-    for k in (10, 11, 12, 14, 15, 16, 17, 18):
-        figures[f"fig{k:02d}"] = {"window": window}
+    figures = {}
+    for name, spec in FIGURES.items():
+        if name == "table1":  # its own rule, on the analysis' table
+            continue
+        picked = pick(spec["mu"])
+        figures[name] = {key: files(key, picked, spec["rates"] == "every")
+                         for key in inputs_of(name)}
     return dict(sorted(figures.items()))
 
 

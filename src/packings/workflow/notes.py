@@ -105,22 +105,23 @@ def _wildcards(text: str) -> dict[str, float]:
 def target_costs(config: Mapping, target: str, costs: list | None = None) -> list:
     """The cost model's rules (`costs`, default :func:`cost.rule_costs` of `config`) that
     `snakemake <target>` runs from an empty results folder: the DEM and topology rules its
-    figure's inputs come from, at the zoom rate (Fig. 6: mu = 0.1 at every rate)."""
-    from packings.figures import FIGURES
+    figure's inputs come from, for the mu and rates the figure registry names."""
+    from packings.figures import FIGURES, inputs_of
 
-    spec = FIGURES.get(target, {})
-    keys = [*spec.get("needs", []), *spec.get("optional", [])]
-    rules = set().union(*(_RULES_OF_INPUT.get(k, set()) for k in keys)) if keys else set()
+    if target not in FIGURES:
+        return []
+    spec = FIGURES[target]
+    rules = set().union(*(_RULES_OF_INPUT.get(k, set()) for k in inputs_of(target)))
     zr = float(config["zoom"]["strain_rate"])
     picked = []
     for c in cost.rule_costs(dict(config)) if costs is None else costs:
         if c.rule not in rules:
             continue
         wc = _wildcards(c.wildcards)
-        if target == "fig06":
-            if "mu" in wc and not math.isclose(wc["mu"], 0.1):
-                continue
-        elif "rate" in wc and not math.isclose(wc["rate"], zr):
+        if "mu" in wc and spec["mu"] is not None and not any(
+                math.isclose(wc["mu"], m) for m in spec["mu"]):
+            continue
+        if "rate" in wc and spec["rates"] != "every" and not math.isclose(wc["rate"], zr):
             continue
         picked.append(c)
     return picked

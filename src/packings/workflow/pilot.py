@@ -17,50 +17,32 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import platform
 import resource
-import socket
 import time
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 import packings.workflow as wf
-from packings.workflow import cost
+
+# the predictions from a pilot's measurements live with the cost model, which reads them
+from packings.workflow.cost import (  # noqa: F401
+    COLUMNS,
+    _class_of,
+    _phi_j,
+    load_for_this_machine,
+    machine,
+    pilot_path,
+    predictions,
+)
 
 BUDGET_S = 30.0  # wall seconds of each measurement
 QUICK_RATE = 1e-4  # strain rate of the quick compression to p_z
-COLUMNS = ("rule", "particles", "threads", "steps_measured", "seconds_measured",
-           "predicted_hours", "mem_mb", "measurement")
 
-
-def machine() -> dict:
-    """What identifies the hardware a pilot ran on (a cluster's nodes share it)."""
-    model = platform.processor() or ""
-    try:
-        with open("/proc/cpuinfo") as fh:
-            model = next((ln.split(":", 1)[1].strip() for ln in fh if ln.startswith("model name")),
-                         model)
-    except OSError:
-        pass
-    return {"cpu": model, "cores": os.cpu_count() or 1, "host": socket.gethostname()}
 
 
 def _max_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-
-
-def _phi_j(mu: float) -> float:
-    """φ_j of the paper's Table 1 at μ (linear in log10 μ between its rows; μ = 0 its own)."""
-    from packings.analysis.tables import reference_column
-
-    mus, phis = reference_column("mu"), reference_column("phi_j")
-    if mu <= 0.0:
-        return float(phis[mus == 0.0][0])
-    pos = mus > 0
-    return float(np.interp(math.log10(mu), np.log10(mus[pos]), phis[pos]))
 
 
 def _classes(config: dict) -> dict[str, float]:
@@ -73,10 +55,6 @@ def _classes(config: dict) -> dict[str, float]:
     if frictional:
         out["frictional"] = min(frictional, key=lambda m: abs(math.log10(m) - math.log10(0.1)))
     return out
-
-
-def _class_of(mu: float) -> str:
-    return "frictionless" if float(mu) == 0.0 else "frictional"
 
 
 def _advance_for(sim, rate: float, budget_s: float) -> tuple[int, float]:
@@ -150,78 +128,6 @@ def measure(config: dict, budget_s: float = BUDGET_S, log=None) -> dict:
             "particles": n, "threads": threads, "budget_s": budget_s, "measurements": out}
 
 
-def _per_step(m: dict, n: int) -> float:
-    return m["seconds"] / max(m["steps"] * n, 1)
-
-
-def _zoom_key(measurements: dict, mu: float, rate: str) -> str:
-    name = _class_of(mu)
-    key = f"zoom/{name}/{rate}"
-    if key in measurements:
-        return key
-    # a μ of the class measured at another rate: the per-step cost hardly depends on the rate
-    return next(k for k in measurements if k.startswith(f"zoom/{name}/"))
-
-
-def predictions(config: dict, pilot: dict) -> pd.DataFrame:
-    """pilot.csv: one row per DEM rule with the measurement it is predicted from, then the
-    predicted total over rules and the longest chain initial -> load -> zooms of one μ."""
-    n = int(config["particles"]["count"])
-    threads = int(config["threads"])
-    meas = pilot["measurements"]
-    dt = cost.time_step(config)
-    prep, load = config["preparation"], config["loading"]
-    rows = []
-
-    def row(rule, key_list, hours):
-        used = [meas[k] for k in key_list]
-        rows.append({"rule": rule, "particles": n, "threads": threads,
-                     "steps_measured": int(sum(u["steps"] for u in used)),
-                     "seconds_measured": round(sum(u["seconds"] for u in used), 2),
-                     "predicted_hours": hours,
-                     "mem_mb": round(max(u["mem_mb"] for u in used)),
-                     "measurement": " + ".join(key_list)})
-
-    row("initial", ["initial"], meas["initial"]["seconds"] / 3600.0)
-    chains: dict[str, float] = {}
-    # one realisation's rules (each seed's are the same)
-    for c in cost.rule_costs(wf.realisation(config, wf.seeds(config)[0]), use_pilot=False):
-        if c.rule == "load":
-            mu = float(c.wildcards.split("=")[1])
-            name = _class_of(mu)
-            phi_j = min(max(_phi_j(mu), float(prep["phi0"])), float(load["phi_max"]))
-            rate = float(load["strain_rate"])
-            gas = math.log(phi_j / float(prep["phi0"])) / 3.0 / (rate * dt)
-            jam = math.log(float(load["phi_max"]) / phi_j) / 3.0 / (rate * dt)
-            seconds = n * (gas * _per_step(meas[f"load_gas/{name}"], n)
-                           + jam * _per_step(meas[f"load_jammed/{name}"], n))
-            seconds += c.frames * n * cost.SECONDS_PER_PARTICLE_FRAME
-            row(f"load_mu{wf.label(mu)}", [f"load_gas/{name}", f"load_jammed/{name}"],
-                seconds / 3600.0)
-        elif c.rule == "zoom":
-            mu_text, rate_text = (part.split("=")[1] for part in c.wildcards.split(", "))
-            key = _zoom_key(meas, float(mu_text), rate_text)
-            seconds = c.steps * n * _per_step(meas[key], n) + c.frames * n * (
-                cost.SECONDS_PER_PARTICLE_FRAME)
-            row(f"zoom_mu{mu_text}_rate{rate_text}", [key], seconds / 3600.0)
-        else:
-            continue
-        mu_label = c.wildcards.split(",")[0].split("=")[1]
-        chains[mu_label] = chains.get(mu_label, 0.0) + rows[-1]["predicted_hours"]
-    table = pd.DataFrame(rows, columns=list(COLUMNS))
-    integers = ["particles", "threads", "steps_measured", "mem_mb"]
-    total = float(table["predicted_hours"].sum())
-    first = float(table.loc[table["rule"] == "initial", "predicted_hours"].iloc[0])
-    longest = max(chains, key=chains.get)
-    extra = pd.DataFrame([
-        {"rule": "total (sum of rules)", "predicted_hours": total,
-         "measurement": f"{len(table)} DEM rules"},
-        {"rule": "longest chain", "predicted_hours": first + chains[longest],
-         "measurement": f"initial -> load -> zoom at mu = {longest}"}], columns=list(COLUMNS))
-    out = pd.concat([table, extra], ignore_index=True)
-    return out.astype({k: "Int64" for k in integers})
-
-
 def write(config: dict, pilot: dict, folder: str | Path) -> pd.DataFrame:
     """pilot.csv (the table) and pilot.json (the measurements, for `packings estimate`)."""
     folder = Path(folder)
@@ -232,23 +138,3 @@ def write(config: dict, pilot: dict, folder: str | Path) -> pd.DataFrame:
     return table
 
 
-def pilot_path(config: dict, root: str | Path = ".") -> Path:
-    return Path(root) / "results" / str(config["preset"]) / "pilot" / "pilot.json"
-
-
-def load_for_this_machine(config: dict, root: str | Path = ".") -> dict | None:
-    """The preset's pilot, if one ran on hardware like this machine's (same CPU model and core
-    count: this machine, or a cluster's nodes when the workflow runs on one of them), with the
-    preset's N and threads; else None."""
-    path = pilot_path(config, root)
-    if not path.is_file():
-        return None
-    try:
-        pilot = json.loads(path.read_text())
-    except (OSError, ValueError):
-        return None
-    here, there = machine(), pilot.get("machine", {})
-    same = (here["cpu"], here["cores"]) == (there.get("cpu"), there.get("cores"))
-    fits = (pilot.get("particles"), pilot.get("threads")) == (
-        int(config["particles"]["count"]), int(config["threads"]))
-    return pilot if same and fits else None
