@@ -149,3 +149,23 @@ def test_killed_run_leaves_a_readable_file_up_to_its_last_frame(tmp_path):
     fr = read_frame(part, -1)
     assert fr["n_frames"] >= 3 and np.isfinite(fr["x"]).all() and not out.exists()
     assert len(read_series(part)) >= 10 * (fr["n_frames"] - 1)
+
+
+def test_kernel_prints_the_generated_kernel_a_scene_runs(capsys):
+    """`packings kernel SCENE.yaml`: the source `compile_kernels` imports for the scene's
+    effects and size, as valid Python; without friction no tangential code."""
+    from packings.dem import kernels
+    from packings.dem.scene import load_scene
+
+    scene_path = SCENES / "pair.yaml"
+    assert main(["kernel", str(scene_path)]) == 0
+    out = capsys.readouterr().out
+    head, source = out.split("\n", 2)[:2], out.split("\n", 2)[2]
+    assert "N = 2" in head[0] and "prm = [kn, gamma_n, kt, gamma_t, mu]" in head[0]
+    scene = load_scene(scene_path)
+    assert source == kernels.generate_source(scene.effects, split_rows=False)[0]
+    compile(source, "kernel.py", "exec")
+    assert "coulomb_limit(" in source
+    assert main(["kernel", str(SCENES / "random_start.yaml"), "--preparation"]) == 0
+    prep = capsys.readouterr().out
+    assert "coulomb_limit" not in prep and "N = 1000" in prep

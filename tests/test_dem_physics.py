@@ -171,6 +171,7 @@ def test_the_series_energy_comes_from_what_the_effects_declare(monkeypatch):
     monkeypatch.setitem(fx.REGISTRY["normal"], "hertz", hertz)
     with pytest.raises(ValueError, match="'normal: hertz' declares no elastic energy"):
         fx.elastic_energy_coefficients({**chosen, "normal": "hertz"}, {"kn": 2.0})
-    # the tangential spring's transport is the effect's own code, not the template's
+    # the tangential spring's transport is the effect's own call, not the template's
     spring = fx.REGISTRY["tangential"]["coulomb_spring"]
-    assert any(line.startswith("nsx = ") for line in spring.spring_code)
+    assert any(line.startswith("nsx, nsy, nsz = transport_spring(") for line in spring.spring_code)
+    assert "transport_spring" in spring.functions

@@ -90,6 +90,33 @@ def _estimate(args) -> int:
     return 0
 
 
+def _kernel(args) -> int:
+    from packings.dem import effects as fx
+    from packings.dem import kernels
+    from packings.dem.plan import SPLIT_ROWS_MIN_PARTICLES, use_split_rows
+    from packings.dem.scene import load_scene
+
+    scene = load_scene(args.scene)
+    n = args.particles or scene.raw.get("particles", {}).get("count")
+    if not n and "file" in scene.raw["initial"]:
+        from packings.dem.prepare import state_from_csv
+
+        path = scene.resolve_path(scene.raw["initial"]["file"])
+        n = state_from_csv(path, float(scene.raw["box"]["length"])).n if path.is_file() else None
+    chosen = scene.effects
+    if args.preparation:  # the random start is compressed without friction (run.initial_state)
+        chosen = fx.choose_effects({**scene.contact, "mu": 0.0}, scene.background)
+    split = use_split_rows(int(n)) if n else True
+    source, params = kernels.generate_source(chosen, parallel=True, split_rows=split)
+    size = (f"N = {n}" if n else f"N unknown (the kernel of N >= {SPLIT_ROWS_MIN_PARTICLES}; "
+            "--particles N for another size)")
+    print(f"# packings kernel {args.scene}{' --preparation' if args.preparation else ''}: "
+          f"{size}; prm = [{', '.join(params)}]")
+    print(f"# active effects: {kernels.describe(chosen) or 'none'}")
+    print(source, end="")
+    return 0
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("simulate", help="run a DEM scene (YAML) and write an HDF5 run file")
     p.add_argument("scene", help="scene YAML file")
@@ -127,6 +154,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     which.add_argument("--frame", type=int, default=None, metavar="K",
                        help="one frame (negative from the end); same as --frames K")
     p.set_defaults(func=_export)
+
+    p = sub.add_parser("kernel", help="print the generated DEM kernel a scene runs (its contact "
+                       "law's calls, in the memory layout of its size)")
+    p.add_argument("scene", help="scene YAML file")
+    p.add_argument("--particles", type=_at_least_one, default=None, metavar="N",
+                   help="system size (default: the scene's particles.count); picks the list "
+                   "layout the kernel expects")
+    p.add_argument("--preparation", action="store_true",
+                   help="the kernel of the frictionless preparation of a random start instead")
+    p.set_defaults(func=_kernel)
 
     p = sub.add_parser("estimate", help="predicted cost of every rule of a preset")
     p.add_argument("--configfile", default=None, help="preset YAML (merged over config.yaml, "

@@ -1,90 +1,31 @@
-"""Contact and body effects: one small unit per physical term, chosen by name per slot.
+"""Contact and body effects: one declaration per physical term, chosen by name per slot.
 
-Each effect is a pure Numba function plus a declaration of where its call goes in the generated
-kernel (its *hook*), which scene parameters it reads and which state it needs ("history": a
-tangential spring per contact; "rotation": angular velocities and torques). The kernel generator
-(`packings.dem.kernels`) emits calls only for the effects of a scene, so an absent effect costs
-no instruction and no memory. A slot left empty is the explicit model "none".
+Each effect names the compiled functions of the contact law it calls (`packings.dem.contact`,
+where every formula is), where its calls go in the generated kernel (its *hook*), which scene
+parameters it reads and which state it needs ("history": a tangential spring per contact;
+"rotation": angular velocities and torques). The kernel generator (`packings.dem.kernels`)
+emits calls only for the effects of a scene, so an absent effect costs no instruction and no
+memory. A slot left empty is the explicit model "none".
 
-Adding an effect (rolling resistance, gravity, ...) is a new function here plus one entry in
-`REGISTRY`; the kernel template is not edited.
-
-Sign conventions inside the pair loop: the unit normal n points from j to i, delta > 0 is the
-overlap, delta_dot = -(v_rel . n) its rate (positive while approaching), v_t the tangential
-relative velocity of the contact point, and forces are those acting on particle i.
+Adding an effect (rolling resistance, gravity, ...) is a new function in `contact` plus one
+entry in `REGISTRY`; the kernel template is not edited. Sign conventions: `packings.dem.contact`.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
-import numba as nb
-
-
-# --- normal slot -------------------------------------------------------------------------------
-@nb.njit(inline="always")
-def normal_hooke(delta, kn):
-    """Linear elastic spring: k_n delta."""
-    return kn * delta
-
-
-# --- normal damping slot -----------------------------------------------------------------------
-@nb.njit(inline="always")
-def normal_viscous(delta_dot, gamma_n):
-    """Linear dashpot gamma_n d(delta)/dt. Not clipped: the attractive part during unloading is
-    kept, as in the analytic linear spring-dashpot whose r and t_c the paper quotes."""
-    return gamma_n * delta_dot
-
-
-# --- tangential trial-force slots ---------------------------------------------------------------
-@nb.njit(inline="always")
-def tangential_spring(sx, sy, sz, kt):
-    """Elastic tangential spring on the stored displacement s: -k_t s."""
-    return -kt * sx, -kt * sy, -kt * sz
-
-
-@nb.njit(inline="always")
-def tangential_viscous(vtx, vty, vtz, gamma_t):
-    """Tangential dashpot on the tangential contact-point velocity: -gamma_t v_t."""
-    return -gamma_t * vtx, -gamma_t * vty, -gamma_t * vtz
-
-
-# --- Coulomb limit (closes the tangential slots) ------------------------------------------------
-@nb.njit(inline="always")
-def coulomb_limit(ftx, fty, ftz, fdx, fdy, fdz, fn, mu, kt):
-    """Coulomb criterion with mu_s = mu_d = mu (Luding, Granular Matter 2008).
-
-    (ft) is the trial tangential force, (fd) its viscous part. Returns the limited force, a
-    sliding flag, and the spring displacement consistent with the limited force
-    (s = -(f - f_d)/k_t; the caller keeps its own spring unless sliding). Written without
-    branches (both outcomes computed, one selected), as the flag is unpredictable.
-    """
-    limit = mu * fn if fn > 0.0 else 0.0
-    mag2 = ftx * ftx + fty * fty + ftz * ftz
-    sliding = mag2 > limit * limit
-    mag = math.sqrt(mag2)
-    scale = limit / (mag if mag > 0.0 else 1.0)
-    gx = ftx * scale if sliding else ftx
-    gy = fty * scale if sliding else fty
-    gz = ftz * scale if sliding else ftz
-    inv_kt = 1.0 / kt
-    return gx, gy, gz, sliding, -(gx - fdx) * inv_kt, -(gy - fdy) * inv_kt, -(gz - fdz) * inv_kt
-
-
-# --- particle (body) slots ----------------------------------------------------------------------
-@nb.njit(inline="always")
-def background_drag(vx, vy, vz, gamma_b):
-    """Drag -gamma_b v on the non-affine velocity (a background medium)."""
-    return -gamma_b * vx, -gamma_b * vy, -gamma_b * vz
-
-
-@nb.njit(inline="always")
-def rotational_drag(wx, wy, wz, radius, gamma_br):
-    """Rotational drag torque -gamma_br (d/2)^2 omega (paper eqn (1) read dimensionally, see
-    README: gamma_br (d/2) omega as printed is a force)."""
-    c = -gamma_br * radius * radius
-    return c * wx, c * wy, c * wz
+# the formulas, re-exported where the effects were first defined
+from packings.dem.contact import (  # noqa: F401
+    background_drag,
+    coulomb_limit,
+    normal_hooke,
+    normal_viscous,
+    rotational_drag,
+    tangential_spring,
+    tangential_viscous,
+    transport_spring,
+)
 
 
 @dataclass(frozen=True)
@@ -142,21 +83,11 @@ REGISTRY: dict[str, dict[str, Effect]] = {
                 "ftx += _ax", "fty += _ay", "ftz += _az",
             ),
             ("kt",), frozenset({"history", "rotation", "tangential"}),
-            functions=("tangential_spring",),
+            functions=("tangential_spring", "transport_spring"),
             doc="tangential spring k_t on the elastic tangential displacement, Coulomb-limited",
             spring_code=(
-                "sx = hist[k, 0]; sy = hist[k, 1]; sz = hist[k, 2]",
-                "# keep the stored spring in the current tangent plane with its length kept;",
-                "# a zero spring (new contact) stays zero",
-                "sn = sx * nx + sy * ny + sz * nz",
-                "s2 = sx * sx + sy * sy + sz * sz",
-                "px = sx - sn * nx; py = sy - sn * ny; pz = sz - sn * nz",
-                "p2 = px * px + py * py + pz * pz",
-                "sc = math.sqrt(s2 / (p2 if p2 > 0.0 else 1.0))",
-                "sc = sc if p2 > 0.0 else 0.0",
-                "# advance the spring to this step (like x_{n+1} = x_n + v_{n+1/2} dt),",
-                "# so the elastic tangential force is second order as the normal one",
-                "nsx = px * sc + vtx * dt; nsy = py * sc + vty * dt; nsz = pz * sc + vtz * dt",
+                "nsx, nsy, nsz = transport_spring(hist[k, 0], hist[k, 1], hist[k, 2], "
+                "nx, ny, nz, vtx, vty, vtz, dt)",
             ),
             energy=("quadratic", "kt"),
         ),

@@ -48,9 +48,10 @@ from importlib import resources
 from pathlib import Path
 from types import ModuleType
 
+from packings.dem import contact
 from packings.dem import effects as fx
 
-KERNEL_API_VERSION = "11"
+KERNEL_API_VERSION = "12"
 
 
 def cache_dir() -> Path:
@@ -160,7 +161,7 @@ def _record_indexing(line: str) -> str:
 
 
 def _effects_digest() -> str:
-    text = Path(fx.__file__).read_bytes()
+    text = Path(fx.__file__).read_bytes() + Path(contact.__file__).read_bytes()
     return hashlib.sha256(text).hexdigest()[:16]
 
 
@@ -213,7 +214,12 @@ def _spec(chosen: dict[str, str], parallel: bool, split_rows: bool) -> _Spec:
         for p in eff.params:
             if p not in params:
                 params.append(p)
-    funcs = sorted({f for eff in effects for f in eff.functions})
+    funcs = {f for eff in effects for f in eff.functions} | set(contact.PAIR_FUNCTIONS)
+    if tangential:
+        funcs |= set(contact.TANGENTIAL_FUNCTIONS)
+    if rotation:
+        funcs |= set(contact.ROTATION_FUNCTIONS)
+    funcs = sorted(funcs)
     by_hook: dict[str, list[str]] = {}
     for eff in effects:
         by_hook.setdefault(eff.hook, []).extend(eff.code)
@@ -250,8 +256,9 @@ def _header(g: _Spec) -> list[str]:
     L.append("import numba as nb")
     L.append("import numpy as np")
     L.append("from packings.dem.prefetch import prefetch")
-    if funcs:
-        L.append("from packings.dem.effects import " + ", ".join(funcs))
+    L.append("from packings.dem.contact import (")
+    L.extend(f"    {f}," for f in funcs)
+    L.append(")")
     L.append("")
     L.append(f"ROTATION = {rotation}")
     L.append(f"HISTORY = {history}")
@@ -282,9 +289,8 @@ def _pair_body(g: _Spec, scatter: bool) -> tuple[list[str], int]:
     B("dx = xi0 - x[j, 0]")
     B("dy = xi1 - x[j, 1]")
     B("dz = xi2 - x[j, 2]")
-    # minimal image by selects (|dx| < box as positions are wrapped every step): no floor call
     for c in "xyz":
-        B(f"d{c} = d{c} - box if d{c} >= half_box else (d{c} + box if d{c} < -half_box else d{c})")
+        B(f"d{c} = minimal_image(d{c}, box, half_box)")
     B("r2 = dx * dx + dy * dy + dz * dz")
     B("rs = ri + rad[j]")
     # j's reverse sum is either scattered into force[j] here (scat[j]: j and all its reverse
@@ -309,31 +315,21 @@ def _pair_body(g: _Spec, scatter: bool) -> tuple[list[str], int]:
     test_end = len(body)
     B("# from here on no data-dependent branches (selects instead): whether a contact slides")
     B("# or needs its spring turned is unpredictable from one pair to the next")
-    B("r = math.sqrt(r2)")
-    B("inv_r = 1.0 / (r if r > 0.0 else 1.0)")
-    B("# coincident centres: any direction is a normal; x, by rule")
-    B("nx = dx * inv_r if r > 0.0 else 1.0")
-    B("ny = dy * inv_r; nz = dz * inv_r")
+    B("r, nx, ny, nz = contact_normal(dx, dy, dz, r2)")
     B("delta = rs - r")
-    B("# relative velocity: non-affine part plus the affine -erate * (x_i - x_j)")
-    B("vrx = vi0 - v[j, 0] - erate * dx")
-    B("vry = vi1 - v[j, 1] - erate * dy")
-    B("vrz = vi2 - v[j, 2] - erate * dz")
+    B("vrx, vry, vrz = relative_velocity(vi0, vi1, vi2, v[j, 0], v[j, 1], v[j, 2], erate, "
+      "dx, dy, dz)")
     if rotation:
-        B("ai = ri - 0.5 * delta")
-        B("aj = rad[j] - 0.5 * delta")
-        B("ox = ai * wi0 + aj * w[j, 0]")
-        B("oy = ai * wi1 + aj * w[j, 1]")
-        B("oz = ai * wi2 + aj * w[j, 2]")
-        B("vrx -= oy * nz - oz * ny")
-        B("vry -= oz * nx - ox * nz")
-        B("vrz -= ox * ny - oy * nx")
-    B("vn = vrx * nx + vry * ny + vrz * nz")
+        B("ai, aj = lever_arms(ri, rad[j], delta)")
+        B("_ux, _uy, _uz = spin_velocity(ai, aj, wi0, wi1, wi2, w[j, 0], w[j, 1], w[j, 2], "
+          "nx, ny, nz)")
+        B("vrx -= _ux; vry -= _uy; vrz -= _uz")
+    B("vn = normal_speed(vrx, vry, vrz, nx, ny, nz)")
     B("delta_dot = -vn")
     B("fn = 0.0")
     body.extend(by_hook.get("pair_normal", []))
     if tangential:
-        B("vtx = vrx - vn * nx; vty = vry - vn * ny; vtz = vrz - vn * nz")
+        B("vtx, vty, vtz = tangential_velocity(vrx, vry, vrz, vn, nx, ny, nz)")
         body.extend(by_hook.get("pair_spring", []))
         B("ftx = 0.0; fty = 0.0; ftz = 0.0")
         B("fdx = 0.0; fdy = 0.0; fdz = 0.0")
@@ -348,11 +344,8 @@ def _pair_body(g: _Spec, scatter: bool) -> tuple[list[str], int]:
     B("fx += gx; fy += gy; fz += gz")
     B("vs += fn * r")
     if rotation and tangential:
-        B("cx = ny * ftz - nz * fty")
-        B("cy = nz * ftx - nx * ftz")
-        B("cz = nx * fty - ny * ftx")
-        B("tx -= ai * cx; ty -= ai * cy; tz -= ai * cz")
-        B("ujx = -aj * cx; ujy = -aj * cy; ujz = -aj * cz")
+        B("_tx, _ty, _tz, ujx, ujy, ujz = contact_torques(nx, ny, nz, ftx, fty, ftz, ai, aj)")
+        B("tx += _tx; ty += _ty; tz += _tz")
     if scatter:
         B("if scatter:")
         B("    force[j, 0] -= gx; force[j, 1] -= gy; force[j, 2] -= gz")
