@@ -27,8 +27,8 @@ import time
 import numpy as np
 
 from packings.topology import diagrams, wasserstein
-from packings.topology.distances import _w2_pot
 from packings.topology.synthetic import perturb_network, random_contact_network
+from packings.topology.w2.points import w2_pot as _w2_pot
 
 BETA1_PER_PARTICLE = 0.72  # beta1 points per particle for these networks
 BETA0_PER_PARTICLE = 0.256  # beta0 points per particle (flag complex)

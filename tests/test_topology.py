@@ -13,8 +13,10 @@ from hypothesis import strategies as st
 from w2_helpers import pot_w2, random_diagram
 
 import packings.topology as T
-from packings.topology.distances import _order_pair, _w2_sparse
 from packings.topology.synthetic import perturb_network, random_contact_network
+from packings.topology.w2 import Tuning
+from packings.topology.w2.points import order_pair as _order_pair
+from packings.topology.w2.strategy import solve_sparse
 
 PATH_I = [0, 1, 2, 3, 4]
 PATH_J = [1, 2, 3, 4, 5]
@@ -213,7 +215,7 @@ def test_fast_w2_independent_exact():
 def test_fast_w2_approximate_mode_bound():
     a, b = _frame_pair(1500, 41, 1)
     exact = pot_w2(a, b)
-    val, info = _w2_sparse(*_order_pair(a, b), k=16, rtol=0.5, max_rounds=1)
+    val, info = solve_sparse(*_order_pair(a, b), Tuning(k=16, rtol=0.5, max_rounds=1))
     assert val is not None  # accepted with the proven bound
     assert info.lower_bound <= exact * (1 + 1e-12)
     assert val >= exact * (1 - 1e-12)

@@ -8,7 +8,19 @@ import pytest
 from w2_helpers import pot_w2, random_diagram
 
 import packings.topology as T
-from packings.topology.distances import _certify, _order_pair, _w2_sparse
+from packings.topology.w2 import Tuning
+from packings.topology.w2.auction import solve_auction
+from packings.topology.w2.candidates import AuctionGraph as _AuctionGraph
+from packings.topology.w2.candidates import build_tree as _btree
+from packings.topology.w2.candidates import candidates as _candidates
+from packings.topology.w2.candidates import csr as _csr
+from packings.topology.w2.candidates import line_arcs as _line_arcs
+from packings.topology.w2.candidates import nearest as _nearest
+from packings.topology.w2.certificate import certify as _certify
+from packings.topology.w2.points import diagonal_cost as _diag_cost
+from packings.topology.w2.points import order_pair as _order_pair
+from packings.topology.w2.strategy import solve_sparse
+from packings.topology.w2.tuning import W2Info
 
 
 def _clustered(rng, k, n_clusters=5):
@@ -91,7 +103,7 @@ def test_solver_paths_agree():
     a, b = _order_pair(c, d)
     ref = pot_w2(a, b)
     for init in ("auction", "column"):
-        val, info = _w2_sparse(a, b, init=init)
+        val, info = solve_sparse(a, b, init=init)
         assert val is not None and abs(val - ref) <= 1e-9 * ref, (init, info.notes)
 
 
@@ -102,8 +114,7 @@ def test_certificate_matches_brute_force(per_row):
     c = T.diagrams(*_net(1500, 27)[:3])[1]
     d = T.diagrams(*_net(1500, 28)[:3])[1]
     a, b = _order_pair(c, d)
-    from packings.topology._ssp import solve_sparse_transport
-    from packings.topology.distances import _btree, _candidates, _csr, _diag_cost
+    from packings.topology.w2._ssp import solve_sparse_transport
 
     n, m = len(a), len(b)
     rows, cols = _candidates(a, b, 8)
@@ -130,13 +141,13 @@ def test_certificate_matches_brute_force(per_row):
 
 def _auction_only(a, b, k=32, rtol=1e-11, **kw):
     """The auction path alone (no SSP start, no SSP fallback)."""
-    from packings.topology.distances import W2Info, _candidates, _w2_auction
 
     a, b = _order_pair(a, b)
-    info = W2Info(method="sparse", value=float("nan"), lower_bound=0.0)
+    info = W2Info.empty()
     rows, cols = _candidates(a, b, k)
-    val = _w2_auction(a, b, rows, cols, info, k, rtol, 60, 16, kw.get("widen", 4),
-                      kw.get("nonlocal_share", 0.25))
+    t = Tuning(k=k, rtol=rtol, widen=kw.get("widen", 4),
+               nonlocal_share=kw.get("nonlocal_share", 0.25))
+    val = solve_auction(a, b, rows, cols, info, t)
     return val, info
 
 
@@ -183,8 +194,7 @@ def test_auction_ties_hand_over_to_ssp():
 def test_auction_kernel_keeps_complementary_slackness():
     """After a cold auction every A point pays within 2 eps of its cheapest option, and
     every B point left to the diagonal is at price 0 (potential dB)."""
-    from packings.topology._auction import auction
-    from packings.topology.distances import _AuctionGraph, _candidates, _csr, _diag_cost
+    from packings.topology.w2._auction import auction
 
     rng = np.random.default_rng(4)
     a, b = random_diagram(rng, 300), random_diagram(rng, 260)
@@ -210,7 +220,6 @@ def test_auction_kernel_keeps_complementary_slackness():
 
 def test_nearest_neighbours_match_brute_force():
     """k nearest B points of every A point from the k-d tree, nearest first, ties by index."""
-    from packings.topology.distances import _btree, _nearest
 
     rng = np.random.default_rng(11)
     a = rng.random((200, 2))
@@ -228,7 +237,6 @@ def test_scaled_line_of_never_dying_points_is_exact():
     """Most points on the line death = 0, every birth x 1.15 in the second frame (the
     change of scale of an event): optimal partners are many ranks away, W2 is still POT's,
     and the line arcs join the points of equal quantile."""
-    from packings.topology.distances import _line_arcs
 
     rng = np.random.default_rng(12)
     a = random_diagram(rng, 900)
@@ -269,7 +277,6 @@ def test_certificate_same_for_any_thread_count(restore_threads):
     a, b = random_diagram(rng, 3000), random_diagram(rng, 2900)
     piS = np.zeros(a.shape[0] + 1)
     piT = np.concatenate([0.5 * (b[:, 0] - b[:, 1]) ** 2 - 0.1 * rng.random(b.shape[0]), [0.0]])
-    from packings.topology.distances import _btree
 
     tree, out = _btree(b), []
     for n_threads in (1, 2):
@@ -285,26 +292,26 @@ def test_solver_race_gives_the_sequential_result(monkeypatch, restore_threads):
     and the same record as one thread, for a local pair (SSP's result), a non-local one
     (the auction's: SSP is stopped, its part left out) and a local one whose SSP budget
     runs out (SSP's attempt, then the auction)."""
-    from packings.topology import distances as D
     from packings.topology.synthetic import perturb_network
+    from packings.topology.w2 import TUNING
 
-    monkeypatch.setattr(D, "RACE_NODES", 0)
     i, j, fn, _ = _net(4000, 21)
     base = T.diagrams(i, j, fn)[1]
     near = T.diagrams(*perturb_network(i, j, fn, rel=0.001, n_change=2, seed=22)[:3])[1]
     far = (T.diagrams(*_net(2778, 2010)[:3])[1], T.diagrams(*_net(2778, 2030)[:3])[1])
     paths = []
-    for (a, b), budget in (((base, near), D.CR_BUDGET), (far, D.CR_BUDGET), ((base, near), 0)):
-        monkeypatch.setattr(D, "CR_BUDGET", budget)
+    local = TUNING.ssp_budget
+    for (a, b), budget in (((base, near), local), (far, local), ((base, near), 0)):
+        tuning = Tuning(race_nodes=0, ssp_budget=budget)
         runs = []
         for n_threads in (1, 2):
             _threads(n_threads)
-            runs.append(T.wasserstein(a, b, method="sparse", return_info=True))
+            runs.append(T.wasserstein(a, b, method="sparse", return_info=True, tuning=tuning))
         (v1, i1), (v2, i2) = runs
         assert v1 == v2 and i1.notes == i2.notes and i1.rounds == i2.rounds
         assert i1.n_augmentations == i2.n_augmentations and i1.checks == i2.checks
         assert i1.lower_bound <= v1
-        ref, _ = D._w2_sparse(*D._order_pair(a, b), init="column")  # exact SSP, no budget
+        ref, _ = solve_sparse(*_order_pair(a, b), init="column")  # exact SSP, no budget
         assert abs(v1 - ref) <= 1e-11 * ref
         paths.append((any("work budget" in s for s in i1.notes),
                       any("not local" in s for s in i1.notes), i1.checks > 0 or i1.rounds > 1))
@@ -314,23 +321,21 @@ def test_solver_race_gives_the_sequential_result(monkeypatch, restore_threads):
 
 
 def test_solver_race_reraises_auction_errors(monkeypatch, restore_threads):
-    from packings.topology import distances as D
+    from packings.topology.w2 import strategy
 
     def broken(*args, **kw):
         raise RuntimeError("auction failed")
 
-    monkeypatch.setattr(D, "RACE_NODES", 0)
-    monkeypatch.setattr(D, "_w2_auction", broken)
+    monkeypatch.setattr(strategy, "solve_auction", broken)
     _threads(2)
     a = T.diagrams(*_net(2500, 23)[:3])[1]
     b = T.diagrams(*_net(2500, 24)[:3])[1]
     with pytest.raises(RuntimeError, match="auction failed"):
-        T.wasserstein(a, b, method="sparse")
+        T.wasserstein(a, b, method="sparse", tuning=Tuning(race_nodes=0))
 
 
 def test_auction_kernel_stops_on_request():
-    from packings.topology._auction import auction
-    from packings.topology.distances import _AuctionGraph, _candidates, _diag_cost
+    from packings.topology.w2._auction import auction
 
     rng = np.random.default_rng(5)
     a, b = random_diagram(rng, 200), random_diagram(rng, 180)
@@ -347,8 +352,7 @@ def test_auction_kernel_stops_on_request():
 def test_auction_kernel_pause_and_resume_is_bit_identical():
     """A cold auction paused part-way (the locality check) and resumed ends in exactly the
     state of an uninterrupted one."""
-    from packings.topology._auction import auction
-    from packings.topology.distances import _AuctionGraph, _candidates, _diag_cost
+    from packings.topology.w2._auction import auction
 
     rng = np.random.default_rng(8)
     a, b = random_diagram(rng, 400), random_diagram(rng, 380)
@@ -375,8 +379,7 @@ def test_auction_kernel_pause_and_resume_is_bit_identical():
 def test_auction_kernel_warm_pause_and_resume_is_bit_identical():
     """A warm auction paused every 64 x lower eps and resumed with no new arcs ends in
     exactly the state of an uninterrupted warm one."""
-    from packings.topology._auction import auction
-    from packings.topology.distances import _AuctionGraph, _candidates, _diag_cost
+    from packings.topology.w2._auction import auction
 
     rng = np.random.default_rng(9)
     a, b = random_diagram(rng, 400), random_diagram(rng, 380)
@@ -408,9 +411,8 @@ def test_auction_kernel_warm_pause_and_resume_is_bit_identical():
 def test_auction_costs_from_points_equal_the_stored_costs():
     """The auction's graph holds no costs: the kernels' cost of an arc is bit for bit the
     cost SSP stores for it, so both solvers and the certificate see one problem."""
-    from packings.topology._auction import cheapest
-    from packings.topology._graph import arc_cost
-    from packings.topology.distances import _AuctionGraph, _candidates, _csr
+    from packings.topology.w2._auction import cheapest
+    from packings.topology.w2._graph import arc_cost
 
     rng = np.random.default_rng(13)
     a, b = random_diagram(rng, 120), random_diagram(rng, 110)
@@ -431,7 +433,8 @@ def test_padded_graph_adds_arcs_in_place_and_rebuilds_when_full():
     """Arcs written into the free slots, the column view rebuilt when only a column is
     full, the graph rebuilt when a row is: the same arc set (no duplicates) either way,
     rows and columns agreeing."""
-    from packings.topology import distances as D
+    from packings.topology.w2 import TUNING
+    from packings.topology.w2.candidates import near_lists
 
     rng = np.random.default_rng(12)
     a, b = random_diagram(rng, 60), random_diagram(rng, 50)
@@ -445,8 +448,8 @@ def test_padded_graph_adds_arcs_in_place_and_rebuilds_when_full():
         assert len(by_row) == len(by_col)  # no duplicates
         return by_col
 
-    rows, cols = D._candidates(a, b, 3)
-    g = D._AuctionGraph(a, b, rows, cols)
+    rows, cols = _candidates(a, b, 3)
+    g = _AuctionGraph(a, b, rows, cols)
     want = set(zip(rows.tolist(), cols.tolist(), strict=True))
     assert arcs(g) == want
     size = g.arrays[2].size
@@ -454,19 +457,62 @@ def test_padded_graph_adds_arcs_in_place_and_rebuilds_when_full():
     g.add(bi, bj)
     want |= set(zip(bi.tolist(), bj.tolist(), strict=True))
     assert arcs(g) == want and g.arrays[2].size == size  # in place
-    bi = np.arange(20, 20 + D.GRAPH_PAD + 5)
+    bi = np.arange(20, 20 + TUNING.graph_pad + 5)
     bj = np.full(bi.size, m - 1)
     crow_size = g.arrays[5].size
     g.add(bi, bj)  # more than the free slots of column m - 1: its view rebuilt, rows in place
     want |= set(zip(bi.tolist(), bj.tolist(), strict=True))
     assert arcs(g) == want and g.arrays[2].size == size and g.arrays[5].size > crow_size
-    bi = np.full(D.GRAPH_PAD + 3, 9)
-    bj = np.arange(D.GRAPH_PAD + 3) % m
+    bi = np.full(TUNING.graph_pad + 3, 9)
+    bj = np.arange(TUNING.graph_pad + 3) % m
     g.add(bi, bj)  # more than the free slots of row 9: rebuilt
     want |= set(zip(bi.tolist(), bj.tolist(), strict=True))
     assert arcs(g) == want and g.arrays[2].size > size
-    ib, ia = D._near_lists(a, b, 6, (D._btree(a), D._btree(b)))
+    ib, ia = near_lists(a, b, 6, (_btree(a), _btree(b)))
     g.add(bi[:0], bj[:0], near=(ib, ia))
     want |= {(i, int(j)) for i in range(n) for j in ib[i]}
     want |= {(int(i), j) for j in range(m) for i in ia[j]}
     assert arcs(g) == want
+
+
+def _dense_exact_w2(a, b):
+    """W2 of the (n+1) x (m+1) transport problem by POT's network simplex called directly,
+    with an iteration limit it does not reach (checked): independent of our solvers and of
+    GUDHI's wrapper (whose limit of 2e6 iterations large pairs can exceed)."""
+    import ot
+
+    n, m = len(a), len(b)
+    cost = np.zeros((n + 1, m + 1))
+    cost[:n, :m] = ((a[:, None, :] - b[None, :, :]) ** 2).sum(-1)
+    cost[:n, m] = 0.5 * (a[:, 0] - a[:, 1]) ** 2
+    cost[n, :m] = 0.5 * (b[:, 0] - b[:, 1]) ** 2
+    supply = np.r_[np.ones(n), float(m)]
+    demand = np.r_[np.ones(m), float(n)]
+    value, log = ot.emd2(supply, demand, cost, numItermax=10**9, log=True)
+    assert log["warning"] is None, log["warning"]
+    return float(np.sqrt(value))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["consecutive", "perturbed"])
+def test_w2_of_20000_points_equals_a_dense_exact_solve(kind):
+    """20 000 points in all (10 000 per diagram, as the benchmark's pairs): a local pair
+    (every force 1 % off, 10 contacts changed: SSP) and a non-local one (every force
+    x exp(0.1 N(0, 1)): the auction), against the dense network simplex."""
+    from packings.topology.synthetic import perturb_network
+
+    rng = np.random.default_rng(20000)
+    if kind == "consecutive":
+        i, j, fn, _ = _net(int(10000 / 0.72), 20001)
+        a = T.diagrams(i, j, fn)[1]
+        b = T.diagrams(*perturb_network(i, j, fn, rel=0.01, n_change=10, seed=20002)[:3])[1]
+    else:
+        i, j, fn, _ = _net(int(10000 / 0.256), 20003)
+        a = T.diagrams(i, j, fn)[0]
+        b = T.diagrams(i, j, fn * np.exp(0.1 * rng.standard_normal(fn.size)))[0]
+    assert 9000 < len(a) < 11000 and 9000 < len(b) < 11000
+    val, info = T.wasserstein(a, b, return_info=True)
+    assert info.method == "sparse", info.notes
+    ref = _dense_exact_w2(*_order_pair(a, b))
+    assert abs(val - ref) <= 1e-9 * ref, (val, ref, info.notes)
+    assert info.lower_bound <= val

@@ -27,7 +27,7 @@ def toy_example() -> dict:
     matching (point pairs; a diagonal match pairs a point with its projection), W2 (0.1225)
     and the bottleneck distance (0.1)."""
     from packings.topology import bottleneck, diagrams, wasserstein
-    from packings.topology.distances import optimal_matching
+    from packings.topology.w2 import optimal_matching
 
     i = [e[0] for e in TOY_EDGES]
     j = [e[1] for e in TOY_EDGES]
