@@ -5,10 +5,10 @@ import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-MAX_FUNCTION_LINES = 150
+MAX_FUNCTION_LINES = 100
 
 
-def test_no_function_in_the_package_is_over_150_lines():
+def test_no_function_in_the_package_is_over_100_lines():
     long = []
     for path in sorted((ROOT / "src/packings").rglob("*.py")):
         for node in ast.walk(ast.parse(path.read_text())):
@@ -16,7 +16,7 @@ def test_no_function_in_the_package_is_over_150_lines():
                 lines = node.end_lineno - node.lineno + 1
                 if lines > MAX_FUNCTION_LINES:
                     long.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.name} ({lines})")
-    assert not long, "functions over 150 lines: " + ", ".join(long)
+    assert not long, f"functions over {MAX_FUNCTION_LINES} lines: " + ", ".join(long)
 
 
 def test_no_development_round_labels_or_dated_history():

@@ -172,6 +172,107 @@ def _ih_remove(hk, hn, hpos, sizebox, node):
         _ih_fix(hk, hn, hpos, last, p)
 
 
+@njit(cache=True, inline="always")
+def _settle_source(u, du, n, m, nS, cB, indptr, indices, cost, dA, piS, piT, dT, finT, predT,
+                   predC, touched, nt, hk, hv, size, bk):
+    """Dijkstra settles source node u at distance du: relax A_u's candidate arcs and its
+    diagonal arc, or (u = DS) start the lazy stream of DS -> B_j and relax DS -> DT.
+    Returns (heap size, touched count)."""
+    if u < n:
+        pu = piS[u]
+        for e in range(indptr[u], indptr[u + 1]):
+            j = indices[e]
+            if finT[j]:
+                continue
+            rc = cost[e] + pu - piT[j]
+            rc = rc if rc > 0.0 else 0.0  # round-off below 0
+            nd = du + rc
+            if nd < dT[j]:
+                if dT[j] == INF:
+                    touched[nt] = nS + j
+                    nt += 1
+                dT[j] = nd
+                predT[j] = u
+                predC[j] = cost[e]
+                size = _hpush(hk, hv, size, nd, nS + j)
+        if not finT[m]:
+            rc = dA[u] + pu - piT[m]
+            rc = rc if rc > 0.0 else 0.0  # round-off below 0
+            nd = du + rc
+            if nd < dT[m]:
+                if dT[m] == INF:
+                    touched[nt] = nS + m
+                    nt += 1
+                dT[m] = nd
+                predT[m] = u
+                predC[m] = dA[u]
+                size = _hpush(hk, hv, size, nd, nS + m)
+    else:  # DS: start the lazy stream over its m arcs
+        pu = piS[n]
+        if m > 0:
+            rc = bk[0] + du + pu
+            nd = rc if rc > du else du
+            size = _hpush(hk, hv, size, nd, cB)
+        if not finT[m]:
+            rc = pu - piT[m]
+            rc = rc if rc > 0.0 else 0.0  # round-off below 0
+            nd = du + rc
+            if nd < dT[m]:
+                if dT[m] == INF:
+                    touched[nt] = nS + m
+                    nt += 1
+                dT[m] = nd
+                predT[m] = n
+                predC[m] = 0.0
+                size = _hpush(hk, hv, size, nd, nS + m)
+    return size, nt
+
+
+@njit(cache=True, inline="always")
+def _settle_sink(v, dv, n, m, cA, mateB, costB, piS, piT, f, defT, dS, finS, predS, touched,
+                 nt, hk, hv, size, ak, asize):
+    """Dijkstra settles sink node v at distance dv: a free B_v (or DT with demand left) ends
+    the search; else relax the backward arc to B_v's source, or (v = DT) start the lazy
+    stream of DT -> A_i and relax DT -> DS. Returns (heap size, touched count, target),
+    target >= 0 where the search ends."""
+    if v < m:
+        if mateB[v] == -1:
+            return size, nt, v
+        u = mateB[v]
+        if finS[u]:
+            return size, nt, -1
+        rc = -costB[v] + piT[v] - piS[u]
+        rc = rc if rc > 0.0 else 0.0  # round-off below 0
+        nd = dv + rc
+        if nd < dS[u]:
+            if dS[u] == INF:
+                touched[nt] = u
+                nt += 1
+            dS[u] = nd
+            predS[u] = v
+            size = _hpush(hk, hv, size, nd, u)
+        return size, nt, -1
+    if defT > 0:  # DT
+        return size, nt, m
+    pv = piT[m]
+    if asize > 0:
+        rc = ak[0] + dv + pv
+        nd = rc if rc > dv else dv
+        size = _hpush(hk, hv, size, nd, cA)
+    if f > 0 and not finS[n]:
+        rc = pv - piS[n]
+        rc = rc if rc > 0.0 else 0.0  # round-off below 0
+        nd = dv + rc
+        if nd < dS[n]:
+            if dS[n] == INF:
+                touched[nt] = n
+                nt += 1
+            dS[n] = nd
+            predS[n] = m
+            size = _hpush(hk, hv, size, nd, n)
+    return size, nt, -1
+
+
 @njit(cache=True, nogil=True)
 def _shortest_path(s, n, m, nS, indptr, indices, cost, dA, dB, mateA, mateB, costB, piS, piT,
                    f, defT, dS, dT, finS, finT, predS, predT, predC, touched, hk, hv,
@@ -229,100 +330,98 @@ def _shortest_path(s, n, m, nS, indptr, indices, cost, dA, dB, mateA, mateB, cos
             if finS[u] or key > dS[u]:
                 continue
             finS[u] = True
-            du = key
-            if u < n:
-                pu = piS[u]
-                for e in range(indptr[u], indptr[u + 1]):
-                    j = indices[e]
-                    if finT[j]:
-                        continue
-                    rc = cost[e] + pu - piT[j]
-                    rc = rc if rc > 0.0 else 0.0  # round-off below 0
-                    nd = du + rc
-                    if nd < dT[j]:
-                        if dT[j] == INF:
-                            touched[nt] = nS + j
-                            nt += 1
-                        dT[j] = nd
-                        predT[j] = u
-                        predC[j] = cost[e]
-                        size = _hpush(hk, hv, size, nd, nS + j)
-                if not finT[m]:
-                    rc = dA[u] + pu - piT[m]
-                    rc = rc if rc > 0.0 else 0.0  # round-off below 0
-                    nd = du + rc
-                    if nd < dT[m]:
-                        if dT[m] == INF:
-                            touched[nt] = nS + m
-                            nt += 1
-                        dT[m] = nd
-                        predT[m] = u
-                        predC[m] = dA[u]
-                        size = _hpush(hk, hv, size, nd, nS + m)
-            else:  # DS: start the lazy stream over its m arcs
-                pu = piS[n]
-                if m > 0:
-                    rc = bk[0] + du + pu
-                    nd = rc if rc > du else du
-                    size = _hpush(hk, hv, size, nd, cB)
-                if not finT[m]:
-                    rc = pu - piT[m]
-                    rc = rc if rc > 0.0 else 0.0  # round-off below 0
-                    nd = du + rc
-                    if nd < dT[m]:
-                        if dT[m] == INF:
-                            touched[nt] = nS + m
-                            nt += 1
-                        dT[m] = nd
-                        predT[m] = n
-                        predC[m] = 0.0
-                        size = _hpush(hk, hv, size, nd, nS + m)
+            size, nt = _settle_source(u, key, n, m, nS, cB, indptr, indices, cost, dA, piS, piT,
+                                      dT, finT, predT, predC, touched, nt, hk, hv, size, bk)
         else:
             v = code - nS
             if finT[v] or key > dT[v]:
                 continue
             finT[v] = True
-            dv = key
-            if v < m:
-                if mateB[v] == -1:
-                    target = v
-                    D = dv
-                    break
-                u = mateB[v]
-                if finS[u]:
-                    continue
-                rc = -costB[v] + piT[v] - piS[u]
-                rc = rc if rc > 0.0 else 0.0  # round-off below 0
-                nd = dv + rc
-                if nd < dS[u]:
-                    if dS[u] == INF:
-                        touched[nt] = u
-                        nt += 1
-                    dS[u] = nd
-                    predS[u] = v
-                    size = _hpush(hk, hv, size, nd, u)
-            else:  # DT
-                if defT > 0:
-                    target = m
-                    D = dv
-                    break
-                pv = piT[m]
-                if asize > 0:
-                    rc = ak[0] + dv + pv
-                    nd = rc if rc > dv else dv
-                    size = _hpush(hk, hv, size, nd, cA)
-                if f > 0 and not finS[n]:
-                    rc = pv - piS[n]
-                    rc = rc if rc > 0.0 else 0.0  # round-off below 0
-                    nd = dv + rc
-                    if nd < dS[n]:
-                        if dS[n] == INF:
-                            touched[nt] = n
-                            nt += 1
-                        dS[n] = nd
-                        predS[n] = m
-                        size = _hpush(hk, hv, size, nd, n)
+            size, nt, target = _settle_sink(v, key, n, m, cA, mateB, costB, piS, piT, f, defT,
+                                            dS, finS, predS, touched, nt, hk, hv, size, ak,
+                                            asize)
+            if target >= 0:
+                D = key
+                break
     return target, D, nt
+
+
+@njit(cache=True, nogil=True)
+def _diagonal_heaps(n, m, dA, dB, mateA, piS, piT):
+    """The indexed heaps of the diagonal arcs: DS -> B_j keyed by dB_j - piT_j, and DT -> A_i
+    for the A_i matched to the diagonal, keyed by -dA_i - piS_i (keys, nodes, positions,
+    sizes)."""
+    bk = np.empty(max(m, 1))
+    bn = np.empty(max(m, 1), np.int64)
+    bpos = np.full(max(m, 1), -1, np.int64)
+    bsz = np.zeros(1, np.int64)
+    for j in range(m):
+        _ih_set(bk, bn, bpos, bsz, j, dB[j] - piT[j])
+    ak = np.empty(max(n, 1))
+    an = np.empty(max(n, 1), np.int64)
+    apos = np.full(max(n, 1), -1, np.int64)
+    asz = np.zeros(1, np.int64)
+    for i in range(n):
+        if mateA[i] == m:
+            _ih_set(ak, an, apos, asz, i, -dA[i] - piS[i])
+    return bk, bn, bpos, bsz, ak, an, apos, asz
+
+
+@njit(cache=True, inline="always")
+def _update_potentials(nt, touched, n, m, nS, D, dA, dB, dS, dT, finS, finT, piS, piT,
+                       ak, an, apos, asz, bk, bn, bpos, bsz):
+    """After a search that ended at distance D: pi += min(d, D) - D on the touched nodes
+    (keeping the diagonal heaps' keys), and their labels reset."""
+    for t in range(nt):
+        c = touched[t]
+        if c < nS:
+            if dS[c] < D:
+                piS[c] += dS[c] - D
+                if c < n and apos[c] >= 0:
+                    _ih_set(ak, an, apos, asz, c, -dA[c] - piS[c])
+            dS[c] = INF
+            finS[c] = False
+        else:
+            v = c - nS
+            if dT[v] < D:
+                piT[v] += dT[v] - D
+                if v < m:
+                    _ih_set(bk, bn, bpos, bsz, v, dB[v] - piT[v])
+            dT[v] = INF
+            finT[v] = False
+
+
+@njit(cache=True, inline="always")
+def _augment(target, s, n, m, f, predS, predT, predC, mateA, mateB, costB, dA, piS,
+             ak, an, apos, asz):
+    """Send one unit from s to `target` along the predecessor labels (the DT -> A_i heap
+    kept); returns the new flow DS -> DT."""
+    v = target
+    while True:
+        u = predT[v]
+        cuv = predC[v]
+        vprev = predS[u] if u != s else -1
+        if u < n:
+            if v == m:
+                _ih_set(ak, an, apos, asz, u, -dA[u] - piS[u])
+            elif mateA[u] == m:
+                _ih_remove(ak, an, apos, asz, u)
+            mateA[u] = v
+            if v < m:
+                mateB[v] = u
+                costB[v] = cuv
+        else:
+            if v < m:
+                mateB[v] = n
+                costB[v] = cuv
+            else:
+                f += 1
+        if u == s:
+            break
+        if u == n and vprev == m:
+            f -= 1
+        v = vprev
+    return f
 
 
 @njit(cache=True, nogil=True)
@@ -367,20 +466,7 @@ def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm, bud
     cap = 4 * (indices.size + 4 * (n + m) + 8)
     hk = np.empty(cap)
     hv = np.empty(cap, np.int64)
-    # diagonal heaps
-    bk = np.empty(max(m, 1))
-    bn = np.empty(max(m, 1), np.int64)
-    bpos = np.full(max(m, 1), -1, np.int64)
-    bsz = np.zeros(1, np.int64)
-    for j in range(m):
-        _ih_set(bk, bn, bpos, bsz, j, dB[j] - piT[j])
-    ak = np.empty(max(n, 1))
-    an = np.empty(max(n, 1), np.int64)
-    apos = np.full(max(n, 1), -1, np.int64)
-    asz = np.zeros(1, np.int64)
-    for i in range(n):
-        if mateA[i] == m:
-            _ih_set(ak, an, apos, asz, i, -dA[i] - piS[i])
+    bk, bn, bpos, bsz, ak, an, apos, asz = _diagonal_heaps(n, m, dA, dB, mateA, piS, piT)
     n_aug = 0
     work = 0
 
@@ -402,50 +488,10 @@ def solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state, warm, bud
         if target < 0:
             # cannot happen: the graph always contains the diagonal arcs
             raise RuntimeError("no augmenting path")
-        # ---------------- potentials: pi += min(d, D) - D ----------------
-        for t in range(nt):
-            c = touched[t]
-            if c < nS:
-                if dS[c] < D:
-                    piS[c] += dS[c] - D
-                    if c < n and apos[c] >= 0:
-                        _ih_set(ak, an, apos, asz, c, -dA[c] - piS[c])
-                dS[c] = INF
-                finS[c] = False
-            else:
-                v = c - nS
-                if dT[v] < D:
-                    piT[v] += dT[v] - D
-                    if v < m:
-                        _ih_set(bk, bn, bpos, bsz, v, dB[v] - piT[v])
-                dT[v] = INF
-                finT[v] = False
-        # ---------------- augment one unit along the path ----------------
-        v = target
-        while True:
-            u = predT[v]
-            cuv = predC[v]
-            vprev = predS[u] if u != s else -1
-            if u < n:
-                if v == m:
-                    _ih_set(ak, an, apos, asz, u, -dA[u] - piS[u])
-                elif mateA[u] == m:
-                    _ih_remove(ak, an, apos, asz, u)
-                mateA[u] = v
-                if v < m:
-                    mateB[v] = u
-                    costB[v] = cuv
-            else:
-                if v < m:
-                    mateB[v] = n
-                    costB[v] = cuv
-                else:
-                    f += 1
-            if u == s:
-                break
-            if u == n and vprev == m:
-                f -= 1
-            v = vprev
+        _update_potentials(nt, touched, n, m, nS, D, dA, dB, dS, dT, finS, finT, piS, piT,
+                           ak, an, apos, asz, bk, bn, bpos, bsz)
+        f = _augment(target, s, n, m, f, predS, predT, predC, mateA, mateB, costB, dA, piS,
+                     ak, an, apos, asz)
         if s == n:
             exS -= 1
         if target == m:
@@ -477,6 +523,76 @@ def row_violation(n, indptr, indices, cost, piS, piT):
 
 
 @njit(cache=True, nogil=True)
+def _warm_prices(n, m, dB, mateB, piS, piT, everbid, ownerB):
+    """The warm auction's start from an SSP state: potentials shifted so that piT[DT] = 0,
+    the DS -> B_j arcs kept at reduced cost >= 0, owners and bid marks from the matching."""
+    sh = piT[m]
+    for j in range(m + 1):
+        piT[j] -= sh
+    for i in range(n + 1):
+        piS[i] -= sh
+    for j in range(m):
+        if piT[j] > dB[j]:  # DS -> B_j reduced cost >= 0 (up to round-off)
+            piT[j] = dB[j]
+        if mateB[j] != n:
+            everbid[j] = True
+        if 0 <= mateB[j] < n:
+            ownerB[j] = mateB[j]
+
+
+@njit(cache=True, nogil=True)
+def _to_ssp_state(n, m, indptr, indices, cost, dA, dB, asg, everbid, state, warm):
+    """The auction's assignment `asg` as an exact SSP state: piS_i = max_j (piT_j - c_ij),
+    rows whose matched arc is not tight freed, B points nobody bid for left on the diagonal.
+    Returns the number of rows left free."""
+    mateA, mateB, costB, piS, piT, fbox = state
+    # a matched arc counts as tight within round-off of the potentials (as in Dijkstra,
+    # which clips reduced costs at 0; the certificate accounts for the rest exactly)
+    big = 1.0
+    for j in range(m):
+        mateB[j] = -1
+        if abs(piT[j]) > big:
+            big = abs(piT[j])
+    tol = 1e-13 * big if warm else 0.0
+    nfree = 0
+    for i in range(n):
+        best = piT[m] - dA[i]
+        for e in range(indptr[i], indptr[i + 1]):
+            v = piT[indices[e]] - cost[e]
+            if v > best:
+                best = v
+        piS[i] = best
+        j = asg[i]
+        mateA[i] = -1
+        if j == m:
+            if piT[m] - dA[i] >= best - tol:
+                mateA[i] = m
+        elif j >= 0:
+            for e in range(indptr[i], indptr[i + 1]):
+                if indices[e] == j:
+                    if piT[j] - cost[e] >= best - tol:
+                        mateA[i] = j
+                        mateB[j] = i
+                        costB[j] = cost[e]
+                    break
+        if mateA[i] == -1:
+            nfree += 1
+    K = 0
+    for j in range(m):
+        if mateB[j] == -1 and not everbid[j]:
+            mateB[j] = n
+            costB[j] = dB[j]
+            K += 1
+    nDT = 0
+    for i in range(n):
+        if mateA[i] == m:
+            nDT += 1
+    piS[n] = piT[m]
+    fbox[0] = min(m - K, n - nDT)
+    return nfree
+
+
+@njit(cache=True, nogil=True)
 def auction_init(n, m, indptr, indices, cost, dA, dB, state, eps0, epsf, theta, max_bids,
                  warm=False):
     """Warm start for ``solve_sparse_transport``: forward auction with epsilon-scaling on
@@ -502,18 +618,7 @@ def auction_init(n, m, indptr, indices, cost, dA, dB, state, eps0, epsf, theta, 
     bids = 0
     eps = eps0
     if warm:
-        sh = piT[m]
-        for j in range(m + 1):
-            piT[j] -= sh
-        for i in range(n + 1):
-            piS[i] -= sh
-        for j in range(m):
-            if piT[j] > dB[j]:  # DS -> B_j reduced cost >= 0 (up to round-off)
-                piT[j] = dB[j]
-            if mateB[j] != n:
-                everbid[j] = True
-            if 0 <= mateB[j] < n:
-                ownerB[j] = mateB[j]
+        _warm_prices(n, m, dB, mateB, piS, piT, everbid, ownerB)
         eps = epsf
     else:
         for j in range(m):
@@ -566,48 +671,5 @@ def auction_init(n, m, indptr, indices, cost, dA, dB, state, eps0, epsf, theta, 
         if warm or bids >= max_bids or eps <= epsf:
             break
         eps = max(eps / theta, epsf)
-    # ---------------- conversion into an exact SSP state ----------------
-    # a matched arc counts as tight within round-off of the potentials (as in Dijkstra,
-    # which clips reduced costs at 0; the certificate accounts for the rest exactly)
-    big = 1.0
-    for j in range(m):
-        mateB[j] = -1
-        if abs(piT[j]) > big:
-            big = abs(piT[j])
-    tol = 1e-13 * big if warm else 0.0
-    nfree = 0
-    for i in range(n):
-        best = piT[m] - dA[i]
-        for e in range(indptr[i], indptr[i + 1]):
-            v = piT[indices[e]] - cost[e]
-            if v > best:
-                best = v
-        piS[i] = best
-        j = asg[i]
-        mateA[i] = -1
-        if j == m:
-            if piT[m] - dA[i] >= best - tol:
-                mateA[i] = m
-        elif j >= 0:
-            for e in range(indptr[i], indptr[i + 1]):
-                if indices[e] == j:
-                    if piT[j] - cost[e] >= best - tol:
-                        mateA[i] = j
-                        mateB[j] = i
-                        costB[j] = cost[e]
-                    break
-        if mateA[i] == -1:
-            nfree += 1
-    K = 0
-    for j in range(m):
-        if mateB[j] == -1 and not everbid[j]:
-            mateB[j] = n
-            costB[j] = dB[j]
-            K += 1
-    nDT = 0
-    for i in range(n):
-        if mateA[i] == m:
-            nDT += 1
-    piS[n] = piT[m]
-    fbox[0] = min(m - K, n - nDT)
+    nfree = _to_ssp_state(n, m, indptr, indices, cost, dA, dB, asg, everbid, state, warm)
     return bids, nfree
