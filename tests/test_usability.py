@@ -309,3 +309,23 @@ def test_no_subcommand_prints_help_and_fails():
     assert rc == 2 and "usage: packings" in err and "simulate" in err and out == ""
     rc, _, err = _cli("simulate", "x.yaml", "-o", "x.h5", "--threads", "0")
     assert rc == 2 and "must be >= 1" in err
+
+
+def test_a_rule_log_records_the_process_cpu_over_its_whole_life(tmp_path):
+    """The usage line (workflow wrappers) counts the CPU Snakemake's sampling misses: a busy
+    process shows a load near 100 %, and the line reads back."""
+    import time
+
+    from packings.workflow.usage import read_usage, usage, usage_line
+
+    before = usage()
+    t0 = time.process_time()
+    while time.process_time() - t0 < 0.3:
+        pass
+    after = usage()
+    assert after["cpu_s"] - before["cpu_s"] >= 0.25
+    log = tmp_path / "rule.log"
+    log.write_text("topology: frame 1/1\n" + usage_line() + "\n")
+    got = read_usage(log)
+    assert got is not None and got["cpu_s"] >= 0.25 and got["wall_s"] >= got["cpu_s"] * 0.5
+    assert read_usage(tmp_path / "missing.log") is None

@@ -10,6 +10,7 @@ import packings.workflow as wf
 from packings.cli import run_logged
 from packings.dem.run import simulate
 from packings.workflow.cost import job_stop_after_s
+from packings.workflow.usage import usage_line
 
 sm = snakemake  # noqa: F821
 out = Path(sm.output.run)
@@ -45,6 +46,7 @@ def run(log):
     summary = simulate(scene_path, out, threads=int(sm.threads), log=log, force=True,
                        stop_after_s=job_stop_after_s(sm.config))
     print(f"summary: {summary}", file=log)
+    print(usage_line(), file=log)
 
 
 # exit 75 after SIGTERM/SIGINT (rerun to continue), 74 after a failed write, 2 for a refusal;

@@ -5,6 +5,7 @@ import sys
 import numba
 
 from packings.analysis.runs import topology_of_run
+from packings.workflow.usage import usage_line
 
 sm = snakemake  # noqa: F821
 numba.set_num_threads(min(sm.threads, numba.config.NUMBA_NUM_THREADS))  # the rule's share
@@ -21,3 +22,4 @@ with open(sm.log[0], "w") as log:
         measures, _ = topology_of_run(sm.input.run, None, flag=flag, distances=False, log=log)
     measures.to_csv(sm.output.measures, index=False)
     print(f"wrote {len(measures)} measure rows", file=log)
+    print(usage_line(), file=log)
