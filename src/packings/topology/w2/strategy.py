@@ -61,8 +61,9 @@ def solve_sparse(a, b, t: Tuning = TUNING, init: str = "auction"
     reduction only (the reference of the tests)."""
     trees = (build_tree(a), build_tree(b))
     rows, cols = candidates(a, b, t.k, trees)
-    r2, c2 = line_arcs(a, b, t.line_ranks)
-    rows, cols = np.concatenate([rows, r2]), np.concatenate([cols, c2])
+    if t.line_ranks >= 0:
+        r2, c2 = line_arcs(a, b, t.line_ranks)
+        rows, cols = np.concatenate([rows, r2]), np.concatenate([cols, c2])
     info = W2Info.empty()
     if init == "auction":
         val, exceeded = local_or_not(a, b, rows, cols, info, t, trees)

@@ -15,6 +15,7 @@ class Tuning:
     # --- the candidate graph ----------------------------------------------------------------
     k: int = 32  # nearest neighbours per point, both ways
     line_ranks: int = 4  # never-dying points joined to those within 4 ranks of their quantile
+    # (-1: no such arcs)
     per_row: int = 16  # violating arcs a certificate adds per row and round
     # --- exactness ---------------------------------------------------------------------------
     rtol: float = 1e-11  # accepted proven gap on W2^2, relative

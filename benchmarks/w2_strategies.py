@@ -1,0 +1,105 @@
+"""What each strategy of the W2 solver saves: the W2 time of every consecutive-frame pair of a
+preset's zoom windows (every mu, the base zoom rate) and of bench_topology's pairs, with the
+solver as it is and with one strategy switched off at a time (`packings.topology.w2.Tuning`).
+
+    python benchmarks/w2_strategies.py results/default [--seed 2024] [--threads 1]
+        [--bench-sizes 5000 20000]
+
+Every variant is exact (the values are checked against the solver as it is, 1e-9); only the
+time differs. Prints one row per variant: total seconds over the windows and over the benchmark
+pairs, and the share of the as-is time the strategy saves. Asserts nothing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import h5py
+import numba
+
+from packings.topology import read_diagrams, wasserstein
+from packings.topology.w2 import TUNING
+
+VARIANTS = {
+    "as is": {},
+    "no line arcs": {"line_ranks": -1},
+    "no auction (SSP alone, no budget)": {"ssp_budget": 1e12, "race_nodes": 10**12},
+    "no SSP first (auction first)": {"ssp_budget": 0.0, "race_nodes": 10**12},
+    "no locality check (SSP under budget, then auction)": {"race_nodes": 10**12},
+    "no widening": {"widen": 1},
+    "no column generation inside the warm auction": {"cg_every": 1e300},
+    "no auction rebid of SSP's freed rows": {"rebid_bids_per_node": 0, "rebid_bids_per_arc": 0},
+}
+
+
+def window_pairs(results: Path, seed: str | None):
+    real = sorted(results.glob("seed*"))[0] if seed is None else results / f"seed{seed}"
+    rate = None
+    for path in sorted((real / "topology").glob("zoom_mu*_rate*_diagrams.h5")):
+        r = path.name.split("_rate")[1].split("_")[0]
+        rate = r if rate is None or float(r) > float(rate) else rate  # the base rate is the
+    for path in sorted((real / "topology").glob(f"zoom_mu*_rate{rate}_diagrams.h5")):  # fastest
+        with h5py.File(path, "r") as h5:
+            frames = [read_diagrams(h5[k])[0] for k in sorted(h5)]
+        for fa, fb in zip(frames[:-1], frames[1:], strict=True):
+            for net in fa:
+                if net in fb:
+                    for d in (0, 1):
+                        a, b = fa[net][d], fb[net][d]
+                        if len(a) + len(b) > TUNING.small:  # the sparse solvers' pairs
+                            yield path.name, a, b
+
+
+def bench_pairs(sizes):
+    sys.path.insert(0, str(Path(__file__).parent))
+    from bench_topology import cases
+
+    for size in sizes:
+        for kind, a, b in cases(size):
+            yield f"{kind} {size}", a, b
+
+
+def timed(pairs, tuning):
+    total, values = 0.0, []
+    for _, a, b in pairs:
+        t0 = time.perf_counter()
+        values.append(wasserstein(a, b, tuning=tuning))
+        total += time.perf_counter() - t0
+    return total, values
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("results", type=Path)
+    ap.add_argument("--seed", default=None)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--bench-sizes", type=int, nargs="*", default=[5000, 20000])
+    args = ap.parse_args()
+    numba.set_num_threads(args.threads)
+    windows = list(window_pairs(args.results, args.seed))
+    bench = list(bench_pairs(args.bench_sizes))
+    for change in VARIANTS.values():  # compile every path, warm the caches
+        timed(windows[:20] + bench[:3], replace(TUNING, **change))
+    print(f"# {len(windows)} window pairs (sparse solvers), {len(bench)} benchmark pairs, "
+          f"{args.threads} thread(s)")
+    base = {}
+    for name, change in VARIANTS.items():
+        t = replace(TUNING, **change)
+        tw, vw = timed(windows, t)
+        tb, vb = timed(bench, t)
+        if not base:
+            base = {"w": (tw, vw), "b": (tb, vb)}
+        ok = all(math.isclose(x, y, rel_tol=1e-9) for x, y in zip(vw + vb,
+                 base["w"][1] + base["b"][1], strict=True))
+        print(f"{name:52} windows {tw:7.2f} s ({tw / base['w'][0] - 1:+6.1%})  "
+              f"benchmark {tb:7.2f} s ({tb / base['b'][0] - 1:+6.1%})  "
+              f"{'values equal' if ok else 'VALUES DIFFER'}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
