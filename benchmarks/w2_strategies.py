@@ -3,7 +3,7 @@ preset's zoom windows (every mu, the base zoom rate) and of bench_topology's pai
 solver as it is and with one strategy switched off at a time (`packings.topology.w2.Tuning`).
 
     python benchmarks/w2_strategies.py results/default [--seed 2024] [--threads 1]
-        [--bench-sizes 5000 20000]
+        [--bench-sizes 5000 20000] [--every K]
 
 Every variant is exact (the values are checked against the solver as it is, 1e-9); only the
 time differs. Prints one row per variant: total seconds over the windows and over the benchmark
@@ -79,9 +79,10 @@ def main() -> None:
     ap.add_argument("--seed", default=None)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--bench-sizes", type=int, nargs="*", default=[5000, 20000])
+    ap.add_argument("--every", type=int, default=1, help="every K-th window pair only")
     args = ap.parse_args()
     numba.set_num_threads(args.threads)
-    windows = list(window_pairs(args.results, args.seed))
+    windows = list(window_pairs(args.results, args.seed))[::args.every]
     bench = list(bench_pairs(args.bench_sizes))
     for change in VARIANTS.values():  # compile every path, warm the caches
         timed(windows[:20] + bench[:3], replace(TUNING, **change))
