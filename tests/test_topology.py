@@ -292,8 +292,10 @@ def test_frame_topology_and_tables(tmp_path):
     mt = T.measures_table(frames, mu=0.3, p={0: 1.0, 1: 2.0, 2: 3.0})
     assert len(mt) == 3 * 2 * 2 and list(mt.columns[:3]) == ["frame", "network", "dim"]
     assert mt.loc[mt.frame == 2, "p"].eq(3.0).all()
-    dt = T.distances_table(frames, mu=0.3)
-    assert len(dt) == 2 * 2 * 2
+    clock = {}
+    dt = T.distances_table(frames, mu=0.3, timings=clock)
+    assert len(dt) == 2 * 2 * 2 and "timings" not in dt.columns
+    assert set(clock) == {"w2", "bottleneck"} and min(clock.values()) > 0
     assert (dt.w2 > 0).all() and (dt.bottleneck <= dt.w2 + 1e-15).all()
     row = dt[(dt.frame_a == 0) & (dt.network == "normal") & (dt.dim == 1)].iloc[0]
     assert row.w2 == pytest.approx(

@@ -85,9 +85,13 @@ def topology_of_run(run: str | Path, diagrams_out: str | Path | None = None,
     dists = pd.DataFrame()
     if distances:
         t1 = time.perf_counter()
-        dists = distances_table(topo, distance=distance, mu=mu, **extra, **metadata)
+        clock: dict[str, float] = {}
+        dists = distances_table(topo, distance=distance, timings=clock, mu=mu, **extra,
+                                **metadata)
         if log is not None:
-            print(f"distances: {len(dists)} in {time.perf_counter() - t1:.1f} s", file=log)
+            print(f"distances: {len(dists)} in {time.perf_counter() - t1:.1f} s (W2 "
+                  f"{clock.get('w2', 0.0):.1f} s, bottleneck {clock.get('bottleneck', 0.0):.1f} s)",
+                  file=log)
     return measures, dists
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from .diagrams import diagrams as _diagrams
@@ -78,10 +80,13 @@ class FrameTopology:
         return {k: n.skipped for k, n in self._networks.items() if not n.exists}
 
 
-def frame_distances(a: FrameTopology, b: FrameTopology, **w2_kwargs) -> list[dict]:
+def frame_distances(a: FrameTopology, b: FrameTopology, timings: dict | None = None,
+                    **w2_kwargs) -> list[dict]:
     """W2 and bottleneck between two frames, per network present in both and per dim.
     Returns records ``{network, dim, w2, bottleneck}``; networks skipped in either frame
-    are reported with ``skipped`` set (no distance computed)."""
+    are reported with ``skipped`` set (no distance computed). `timings`, if given, gets
+    the seconds spent in each distance added to its ``w2`` and ``bottleneck`` entries."""
+    clock = {} if timings is None else timings
     out = []
     da, db = a.diagrams, b.diagrams
     for name in NETWORKS:
@@ -90,12 +95,12 @@ def frame_distances(a: FrameTopology, b: FrameTopology, **w2_kwargs) -> list[dic
             out.append({"network": name, "dim": None, "skipped": reason})
             continue
         for d in DIMS:
-            out.append(
-                {
-                    "network": name,
-                    "dim": d,
-                    "w2": wasserstein(da[name][d], db[name][d], **w2_kwargs),
-                    "bottleneck": bottleneck(da[name][d], db[name][d]),
-                }
-            )
+            t0 = time.perf_counter()
+            w2 = wasserstein(da[name][d], db[name][d], **w2_kwargs)
+            t1 = time.perf_counter()
+            bn = bottleneck(da[name][d], db[name][d])
+            t2 = time.perf_counter()
+            clock["w2"] = clock.get("w2", 0.0) + (t1 - t0)
+            clock["bottleneck"] = clock.get("bottleneck", 0.0) + (t2 - t1)
+            out.append({"network": name, "dim": d, "w2": w2, "bottleneck": bn})
     return out

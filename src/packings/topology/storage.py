@@ -78,18 +78,20 @@ def measures_table(frames, **metadata) -> pd.DataFrame:
 W2_METHODS = {"exact": "auto", "pot": "pot"}
 
 
-def distances_table(frames, distance: str = "exact", **metadata) -> pd.DataFrame:
+def distances_table(frames, distance: str = "exact", timings: dict | None = None,
+                    **metadata) -> pd.DataFrame:
     """W2 and bottleneck between consecutive frames (in the given order): columns
     frame_a, frame_b, network, dim, w2, bottleneck (+ metadata).  Pairs where a network
     is skipped in either frame are left out. `distance`: 'exact' (the certified sparse solver,
-    POT for what it cannot certify) or 'pot' (POT's dense solver throughout)."""
+    POT for what it cannot certify) or 'pot' (POT's dense solver throughout). `timings`: as
+    in `frame_distances`, summed over the pairs."""
     if distance not in W2_METHODS:
         raise ValueError(f"topology.distance = {distance!r}: expected one of "
                          f"{', '.join(W2_METHODS)}")
     items = list(frames.items() if hasattr(frames, "items") else frames)
     rows = []
     for (fa, ta), (fb, tb) in zip(items[:-1], items[1:], strict=True):
-        for rec in frame_distances(ta, tb, method=W2_METHODS[distance]):
+        for rec in frame_distances(ta, tb, timings, method=W2_METHODS[distance]):
             if rec.get("skipped"):
                 continue
             rows.append({"frame_a": fa, "frame_b": fb, **rec})
