@@ -3,11 +3,13 @@ preset's zoom windows (every mu, the base zoom rate) and of bench_topology's pai
 solver as it is and with one strategy switched off at a time (`packings.topology.w2.Tuning`).
 
     python benchmarks/w2_strategies.py results/default [--seed 2024] [--threads 1]
-        [--bench-sizes 5000 20000] [--every K]
+        [--bench-sizes 5000 20000] [--every K] [--set NAME=V1,V2 ...]
 
 Every variant is exact (the values are checked against the solver as it is, 1e-9); only the
 time differs. Prints one row per variant: total seconds over the windows and over the benchmark
-pairs, and the share of the as-is time the strategy saves. Asserts nothing.
+pairs, and the share of the as-is time the strategy saves. With ``--set``, the variants are
+instead the tuning constant NAME at each value (``--set k=8,16 --set small=200,500``; with
+``small`` swept, the window pairs include those POT takes). Asserts nothing.
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ VARIANTS = {
 }
 
 
-def window_pairs(results: Path, seed: str | None):
+def window_pairs(results: Path, seed: str | None, smallest: int = TUNING.small):
     real = sorted(results.glob("seed*"))[0] if seed is None else results / f"seed{seed}"
     rate = None
     for path in sorted((real / "topology").glob("zoom_mu*_rate*_diagrams.h5")):
@@ -51,7 +53,7 @@ def window_pairs(results: Path, seed: str | None):
                 if net in fb:
                     for d in (0, 1):
                         a, b = fa[net][d], fb[net][d]
-                        if len(a) + len(b) > TUNING.small:  # the sparse solvers' pairs
+                        if len(a) + len(b) > smallest:  # the sparse solvers' pairs
                             yield path.name, a, b
 
 
@@ -73,6 +75,19 @@ def timed(pairs, tuning):
     return total, values
 
 
+def sweep(settings: list[str]) -> dict[str, dict]:
+    """``["k=8,16"]`` -> {"as is": {}, "k=8": {"k": 8}, "k=16": {"k": 16}}."""
+    out: dict[str, dict] = {"as is": {}}
+    for item in settings:
+        name, _, values = item.partition("=")
+        if not hasattr(TUNING, name):
+            raise SystemExit(f"--set {item}: no tuning constant {name!r}")
+        kind = type(getattr(TUNING, name))
+        for v in values.split(","):
+            out[f"{name}={v}"] = {name: kind(float(v)) if kind is int else kind(v)}
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("results", type=Path)
@@ -80,16 +95,20 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--bench-sizes", type=int, nargs="*", default=[5000, 20000])
     ap.add_argument("--every", type=int, default=1, help="every K-th window pair only")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=V1,V2",
+                    help="time the tuning constant NAME at each value instead of the strategies")
     args = ap.parse_args()
     numba.set_num_threads(args.threads)
-    windows = list(window_pairs(args.results, args.seed))[::args.every]
+    variants = sweep(args.set) if args.set else VARIANTS
+    smallest = 0 if any(s.split("=")[0] == "small" for s in args.set) else TUNING.small
+    windows = list(window_pairs(args.results, args.seed, smallest))[::args.every]
     bench = list(bench_pairs(args.bench_sizes))
-    for change in VARIANTS.values():  # compile every path, warm the caches
+    for change in variants.values():  # compile every path, warm the caches
         timed(windows[:20] + bench[:3], replace(TUNING, **change))
     print(f"# {len(windows)} window pairs (sparse solvers), {len(bench)} benchmark pairs, "
           f"{args.threads} thread(s)")
     base = {}
-    for name, change in VARIANTS.items():
+    for name, change in variants.items():
         t = replace(TUNING, **change)
         tw, vw = timed(windows, t)
         tb, vb = timed(bench, t)
@@ -98,7 +117,7 @@ def main() -> None:
         ok = all(math.isclose(x, y, rel_tol=1e-9) for x, y in zip(vw + vb,
                  base["w"][1] + base["b"][1], strict=True))
         print(f"{name:52} windows {tw:7.2f} s ({tw / base['w'][0] - 1:+6.1%})  "
-              f"benchmark {tb:7.2f} s ({tb / base['b'][0] - 1:+6.1%})  "
+              f"benchmark {tb:7.2f} s ({tb / max(base['b'][0], 1e-300) - 1:+6.1%})  "
               f"{'values equal' if ok else 'VALUES DIFFER'}", flush=True)
 
 

@@ -45,7 +45,8 @@ def wasserstein(a, b, *, method: str = "auto", k: int | None = None, rtol: float
         certificate from closing.  'auto': 'pot' when ``len(a) + len(b) <= small``, else
         'sparse'.
     k : int
-        Nearest neighbours per point (both directions) in the candidate graph (default 32).
+        Nearest neighbours per point (both directions) in the candidate graph (default 32,
+        and 16 in pairs of fewer than ``Tuning.race_nodes`` points).
     rtol : float
         Accept the sparse solution when the proven optimality gap on W2^2 is at most
         ``rtol * W2^2``; the returned value is then within a relative ``rtol / 2``
@@ -60,8 +61,8 @@ def wasserstein(a, b, *, method: str = "auto", k: int | None = None, rtol: float
         All tuning constants at once (`k`, `rtol`, `small` override theirs).
     """
     t = tuning or TUNING
-    overrides = {key: v for key, v in (("k", k), ("rtol", rtol), ("small", small))
-                 if v is not None}
+    overrides = {key: v for key, v in (("k", k), ("k_small", k), ("rtol", rtol),
+                                        ("small", small)) if v is not None}
     if overrides:
         t = replace(t, **overrides)
     val, info = solve(*order_pair(a, b), method, t)

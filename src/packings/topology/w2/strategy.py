@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import threading
+from dataclasses import replace
 
 import numpy as np
 
@@ -38,7 +39,11 @@ def solve(a: np.ndarray, b: np.ndarray, method: str = "auto",
         val = w2_pot(a, b)
         return val, W2Info("pot", val, val)
     # 4. The sparse exact solvers: SSP for local matchings, the auction for the others,
-    #    exact SSP without a budget where the auction's certificate cannot close.
+    #    exact SSP without a budget where the auction's certificate cannot close. Below
+    #    race_nodes points fewer neighbours suffice: the certificate adds the few missing
+    #    arcs, and building and searching the graph costs less (docs/topology.md).
+    if n + m < t.race_nodes:
+        t = replace(t, k=t.k_small)
     val, info = solve_sparse(a, b, t)
     # 5. Round-off kept every certificate from closing: POT, the reference.
     if val is None:

@@ -14,6 +14,7 @@ class Tuning:
     race_nodes: int = 4000  # from this many points on, the auction's locality check decides
     # --- the candidate graph ----------------------------------------------------------------
     k: int = 32  # nearest neighbours per point, both ways
+    k_small: int = 16  # ... in pairs of fewer than race_nodes points (SSP first, no check)
     line_ranks: int = 4  # never-dying points joined to those within 4 ranks of their quantile
     # (-1: no such arcs)
     per_row: int = 16  # violating arcs a certificate adds per row and round
