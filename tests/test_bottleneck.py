@@ -117,37 +117,6 @@ def test_a_dense_pair_is_handed_to_gudhi_and_a_sparse_one_is_not(monkeypatch):
     assert bottleneck(c, d) == _gudhi_exact(c, d) and calls == []
 
 
-def test_pairs_near_the_diagonal_are_not_listed_so_a_dense_cluster_there_stays_ours(
-        monkeypatch):
-    """2000 points of persistence <= 2e-4 within 0.1 of each other on the diagonal (about
-    400 pairs per point within 0.01, the order of the answer) and 20 far points that
-    decide it: only pairs from a far point are listed, and the value equals GUDHI's exact
-    one."""
-    rng = np.random.default_rng(11)
-
-    def diagram(shift):
-        birth = 0.1 * rng.random(2000)
-        near = np.column_stack([birth, birth - 2e-4 * rng.random(2000)])
-        far = np.column_stack([0.6 + 0.2 * rng.random(20), 0.1 * rng.random(20)]) + shift
-        return np.vstack([near, far])
-
-    a = diagram(0.0)
-    b = a.copy()
-    b[2000:] += 0.01 * rng.random((20, 2))
-    b[:2000] = diagram(0.0)[:2000]
-    listed = []
-    real = B._Pairs.__init__
-
-    def spy(self, far_a, far_b, *rest):
-        listed.append(far_a.index.size + far_b.index.size)
-        real(self, far_a, far_b, *rest)
-
-    monkeypatch.setattr(B._Pairs, "__init__", spy)
-    monkeypatch.setattr(B, "_gudhi", lambda *x: pytest.fail("a sparse pair went to GUDHI"))
-    assert bottleneck(a, b) == _gudhi_exact(a, b)
-    assert listed and max(listed) <= 40 + 2 * 2000 // 100  # the far points, not the cluster
-
-
 def test_symmetric_and_zero_on_equal_diagrams():
     rng = np.random.default_rng(9)
     a, b = random_diagram(rng, 50), random_diagram(rng, 60)

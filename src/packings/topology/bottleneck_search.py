@@ -161,47 +161,18 @@ def _rows_sorted_by_distance(rows, cols, dist, n_rows):
     return indptr, out_cols, out_dist
 
 
-class _FarPoints:
-    """The points of one diagram farther than ``floor`` from the diagonal, as a k-d tree,
-    and their pairs with the other diagram (its k-d tree ``other``)."""
-
-    def __init__(self, x, to_diag, floor, other):
-        from scipy.spatial import cKDTree
-
-        self.index = np.flatnonzero(to_diag > floor)
-        self.tree = cKDTree(x[self.index]) if self.index.size else None
-        self.other = other
-
-    def count(self, radius) -> int:
-        if self.tree is None:
-            return 0
-        return int(self.tree.count_neighbors(self.other, radius, p=np.inf))
-
-    def within(self, radius):
-        """(rows, cols, distances) of the pairs within ``radius``, rows as indices of x."""
-        if self.tree is None:
-            e = np.zeros(0, np.int64)
-            return e, e.copy(), np.zeros(0)
-        found = self.tree.sparse_distance_matrix(self.other, radius, p=np.inf,
-                                                 output_type="ndarray")
-        return (np.ascontiguousarray(self.index[found["i"]]), np.ascontiguousarray(found["j"]),
-                np.ascontiguousarray(found["v"]))
-
-
 class _Pairs:
-    """The pairs within ``radius`` (L-infinity) that a threshold above ``floor`` can use: from
-    each point farther than ``floor`` from the diagonal to any point of the other diagram.
-    A pair of two points nearer than that is in no matching that covers the far points,
-    so it is not listed: near the diagonal (the dense part of a force diagram) nothing is.
-    CSR graphs in both directions, each row sorted by distance."""
+    """The pairs of points of A and B within ``radius`` (L-infinity), as CSR graphs in both
+    directions with each row sorted by distance; None when there are too many."""
 
-    def __init__(self, far_a, far_b, pa, pb, radius):
+    def __init__(self, tree_a, tree_b, pa, pb, radius):
         self.pa, self.pb, self.radius = pa, pb, radius
-        (ia, ja, da), (ib, jb, db) = far_a.within(radius), far_b.within(radius)
+        found = tree_a.sparse_distance_matrix(tree_b, radius, p=np.inf, output_type="ndarray")
+        i, j, d = (np.ascontiguousarray(found[f]) for f in ("i", "j", "v"))
         # the tree's L-infinity distance is max |difference|, the double GUDHI computes
-        self.values = np.concatenate([da, db])
-        self.a_to_b = _rows_sorted_by_distance(ia, ja, da, pa.size)
-        self.b_to_a = _rows_sorted_by_distance(ib, jb, db, pb.size)
+        self.values = d
+        self.a_to_b = _rows_sorted_by_distance(i, j, d, pa.size)
+        self.b_to_a = _rows_sorted_by_distance(j, i, d, pb.size)
 
     def feasible(self, t):
         """Is there a matching along these pairs of cost <= t (t <= radius)?"""
@@ -280,14 +251,9 @@ def bottleneck_exact(a: np.ndarray, b: np.ndarray, *,
     max_pairs = max_pairs_per_point * (pa.size + pb.size)
     below, radius = -np.inf, lower
     while True:
-        # thresholds above `floor` are tested with these pairs: the first radius alone,
-        # later ones in (below, radius]
-        floor = radius if below == -np.inf else below
-        far_a, far_b = _FarPoints(a, pa, floor, tree_b), _FarPoints(b, pb, floor, tree_a)
-        # a pair of two far points is listed from both ends: the limit counts it twice
-        if far_a.count(radius) + far_b.count(radius) > 2 * max_pairs:
+        if tree_a.count_neighbors(tree_b, radius, p=np.inf) > max_pairs:
             return _gudhi(a, b, pa, pb)
-        pairs = _Pairs(far_a, far_b, pa, pb, radius)
+        pairs = _Pairs(tree_a, tree_b, pa, pb, radius)
         if pairs.feasible(radius):
             break
         below = radius
