@@ -105,6 +105,9 @@ def main() -> None:
     bench = list(bench_pairs(args.bench_sizes))
     for change in variants.values():  # compile every path, warm the caches
         timed(windows[:20] + bench[:3], replace(TUNING, **change))
+    # the first full pass over the pairs runs 5-15 % slower whatever the variant: not timed
+    timed(windows, TUNING)
+    timed(bench, TUNING)
     print(f"# {len(windows)} window pairs (sparse solvers), {len(bench)} benchmark pairs, "
           f"{args.threads} thread(s)")
     base = {}
