@@ -107,10 +107,11 @@ def test_a_dense_pair_is_handed_to_gudhi_and_a_sparse_one_is_not(monkeypatch):
     real = B._gudhi
     monkeypatch.setattr(B, "_gudhi", lambda *x: calls.append(1) or real(*x))
     rng = np.random.default_rng(8)
-    a = random_diagram(rng, 400, 1e-3) + [1.0, 0.0]  # a tight cluster far from the diagonal
+    a = random_diagram(rng, 1000, 1e-3) + [1.0, 0.0]  # a tight cluster far from the diagonal
     a[:, 0] = np.maximum(a[:, 0], a[:, 1])
-    b = a[rng.permutation(400)][:300] * (1 + 1e-3 * rng.standard_normal((300, 2)))
+    b = a[rng.permutation(1000)][:800] * (1 + 1e-3 * rng.standard_normal((800, 2)))
     b[:, 0] = np.maximum(b[:, 0], b[:, 1])
+    assert 1000 * 800 > B.MAX_PAIRS_PER_POINT * 1800  # every pair within reach: dense
     assert bottleneck(a, b) == _gudhi_exact(a, b) and calls == [1]
     calls.clear()
     c, d = _network_pairs(300)["consecutive"]

@@ -17,12 +17,14 @@ Why this works:
   computes it, so the two agree to the bit.
 * Every point pays at least the smaller of its distance to the diagonal and its distance
   to the nearest point of the other diagram: the largest of these is a lower bound, often
-  the answer between consecutive frames.  From it the threshold doubles until feasible,
-  then a binary search over the candidates finds the distance.
-* The pairs searched are those within the current threshold (a k-d tree lists them),
-  so the graphs stay as sparse as the answer allows.  A dense pair (more than
-  ``MAX_PAIRS_PER_POINT`` pairs per point within the threshold: a non-local matching
-  far from the diagonal) goes to GUDHI's bottleneck, whose geometric matching needs no
+  the answer between consecutive frames.  From it the threshold grows by ``GROWTH``
+  until feasible, then a binary search over the candidates finds the distance.
+* The pairs searched are those within the current threshold, listed by a sweep over B
+  sorted by birth, so the graphs stay as sparse as the answer allows; rows are not
+  sorted (the matching tests each pair's distance against the threshold: sorting the
+  rows cost more than it saved).  A dense pair (more than ``MAX_PAIRS_PER_POINT`` pairs
+  per point within the threshold: a non-local matching far from the diagonal, e.g.
+  independent diagrams) goes to GUDHI's bottleneck, whose geometric matching needs no
   list of pairs.  Its fast algorithm may be off in the last bits, so its value is snapped
   to the one candidate within ``BAND`` of it (its exact algorithm answers if there is
   not exactly one).
@@ -35,7 +37,8 @@ from numba import njit
 
 __all__ = ["bottleneck_exact", "to_diagonal", "MAX_PAIRS_PER_POINT", "BAND"]
 
-MAX_PAIRS_PER_POINT = 64  # beyond this the pair is dense and non-local: GUDHI's turn
+MAX_PAIRS_PER_POINT = 256  # beyond this the pair is dense and non-local: GUDHI's turn
+GROWTH = 1.5  # the threshold grows by this factor until feasible
 BAND = 1e-12  # relative: GUDHI's fast bottleneck is off by a few units of the last bit
 
 
@@ -50,8 +53,7 @@ def to_diagonal(x):
 @njit(cache=True)
 def _covers_far_rows(indptr, indices, weights, far, threshold, n_cols):
     """Can every row with ``far`` True be matched to a column along the edges of weight
-    <= threshold?  The CSR graph (indptr, indices, weights) has each row's edges sorted by
-    weight, so a threshold keeps a prefix of each row.  Hopcroft-Karp, stopping with False
+    <= threshold (CSR graph indptr, indices, weights)?  Hopcroft-Karp, stopping with False
     as soon as a phase finds no augmenting path while a far row is unmatched.  Rows whose
     search failed are marked dead for the rest of the phase (without it the search is
     exponential on layered graphs, as scipy's ``maximum_bipartite_matching`` is: scipy
@@ -60,25 +62,25 @@ def _covers_far_rows(indptr, indices, weights, far, threshold, n_cols):
     dead = np.iinfo(np.int64).max
     col_of = np.full(n_rows, -1, dtype=np.int64)
     row_of = np.full(n_cols, -1, dtype=np.int64)
-    stop = np.empty(n_rows, dtype=np.int64)
+    stop = indptr[1:]
     unmatched = 0
-    for u in range(n_rows):
-        stop[u] = indptr[u]
-        if far[u]:
-            stop[u] += np.searchsorted(weights[indptr[u]:indptr[u + 1]], threshold,
-                                       side="right")
-            unmatched += 1
-            if stop[u] == indptr[u]:
-                return False  # a far point with no partner within the threshold
-    for u in range(n_rows):  # greedy start: most rows find a free partner at once
+    for u in range(n_rows):  # greedy start, the nearest free partner: most rows find one
         if not far[u]:
             continue
+        unmatched += 1
+        reach, best, nearest = False, -1, np.inf
         for k in range(indptr[u], stop[u]):
-            if row_of[indices[k]] < 0:
-                row_of[indices[k]] = u
-                col_of[u] = indices[k]
-                unmatched -= 1
-                break
+            if weights[k] > threshold:
+                continue
+            reach = True
+            if row_of[indices[k]] < 0 and weights[k] < nearest:
+                best, nearest = indices[k], weights[k]
+        if not reach:
+            return False  # a far point with no partner within the threshold
+        if best >= 0:
+            row_of[best] = u
+            col_of[u] = best
+            unmatched -= 1
     level = np.empty(n_rows, dtype=np.int64)
     queue = np.empty(n_rows, dtype=np.int64)
     stack = np.empty(n_rows, dtype=np.int64)
@@ -97,6 +99,8 @@ def _covers_far_rows(indptr, indices, weights, far, threshold, n_cols):
             u = queue[head]
             head += 1
             for k in range(indptr[u], stop[u]):
+                if weights[k] > threshold:
+                    continue
                 w = row_of[indices[k]]
                 if w < 0:
                     found = True
@@ -120,6 +124,8 @@ def _covers_far_rows(indptr, indices, weights, far, threshold, n_cols):
                     continue
                 v = indices[edge[u]]
                 edge[u] += 1
+                if weights[edge[u] - 1] > threshold:
+                    continue
                 w = row_of[v]
                 if w < 0:  # a free column: flip the path on the stack
                     for t in range(top, -1, -1):
@@ -137,42 +143,64 @@ def _covers_far_rows(indptr, indices, weights, far, threshold, n_cols):
 
 
 @njit(cache=True)
-def _rows_sorted_by_distance(rows, cols, dist, n_rows):
-    """CSR graph (indptr, cols, dist) of the pairs (rows, cols, dist), each row's pairs
-    sorted by distance."""
-    indptr = np.zeros(n_rows + 1, dtype=np.int64)
-    for r in rows:
-        indptr[r + 1] += 1
-    for r in range(n_rows):
-        indptr[r + 1] += indptr[r]
-    fill = indptr[:-1].copy()
-    out_cols = np.empty(rows.size, dtype=np.int64)
-    out_dist = np.empty(rows.size)
-    for e in range(rows.size):
-        out_cols[fill[rows[e]]] = cols[e]
-        out_dist[fill[rows[e]]] = dist[e]
-        fill[rows[e]] += 1
-    for r in range(n_rows):
-        lo, hi = indptr[r], indptr[r + 1]
-        if hi - lo > 1:
-            order = np.argsort(out_dist[lo:hi], kind="mergesort")
-            out_cols[lo:hi] = out_cols[lo:hi][order]
-            out_dist[lo:hi] = out_dist[lo:hi][order]
-    return indptr, out_cols, out_dist
+def _transpose(indptr, cols, dist, n_cols):
+    """The CSR graph (indptr, cols, dist) seen from its columns."""
+    t_indptr = np.zeros(n_cols + 1, dtype=np.int64)
+    for c in cols:
+        t_indptr[c + 1] += 1
+    for c in range(n_cols):
+        t_indptr[c + 1] += t_indptr[c]
+    fill = t_indptr[:-1].copy()
+    t_cols = np.empty(cols.size, dtype=np.int64)
+    t_dist = np.empty(cols.size)
+    for r in range(indptr.size - 1):
+        for e in range(indptr[r], indptr[r + 1]):
+            c = cols[e]
+            t_cols[fill[c]] = r
+            t_dist[fill[c]] = dist[e]
+            fill[c] += 1
+    return t_indptr, t_cols, t_dist
+
+
+@njit(cache=True)
+def _pairs_within(a, bx, by, b_index, radius, limit):
+    """The pairs of A and B at L-infinity distance <= radius, as a CSR graph (indptr, cols,
+    distances) over A's rows, and their count; empty arrays when there are more than
+    ``limit``.  B is given sorted by its first coordinate (``bx``, ``by``, original
+    ``b_index``): each row scans the B points whose first coordinate is within the radius."""
+    n = a.shape[0]
+    slack = 1e-9 * radius  # the window is a filter only: the distance decides below
+    lo = np.searchsorted(bx, a[:, 0] - radius - slack, side="left")
+    hi = np.searchsorted(bx, a[:, 0] + radius + slack, side="right")
+    indptr = np.zeros(n + 1, np.int64)
+    for i in range(n):
+        for k in range(lo[i], hi[i]):
+            if max(abs(a[i, 0] - bx[k]), abs(a[i, 1] - by[k])) <= radius:
+                indptr[i + 1] += 1
+        indptr[i + 1] += indptr[i]
+        if indptr[i + 1] > limit:
+            return indptr[:1], np.empty(0, np.int64), np.empty(0), indptr[i + 1]
+    cols = np.empty(indptr[n], np.int64)
+    dist = np.empty(indptr[n])
+    e = 0
+    for i in range(n):
+        for k in range(lo[i], hi[i]):
+            d = max(abs(a[i, 0] - bx[k]), abs(a[i, 1] - by[k]))
+            if d <= radius:
+                cols[e], dist[e] = b_index[k], d
+                e += 1
+    return indptr, cols, dist, indptr[n]
 
 
 class _Pairs:
     """The pairs of points of A and B within ``radius`` (L-infinity), as CSR graphs in both
-    directions with each row sorted by distance; None when there are too many."""
+    directions (``found``: `_pairs_within`'s graph over A's rows)."""
 
-    def __init__(self, tree_a, tree_b, pa, pb, radius):
+    def __init__(self, found, pa, pb, radius):
         self.pa, self.pb, self.radius = pa, pb, radius
-        found = tree_a.sparse_distance_matrix(tree_b, radius, p=np.inf, output_type="ndarray")
-        i, j, d = (np.ascontiguousarray(found[f]) for f in ("i", "j", "v"))
-        # the tree's L-infinity distance is max |difference|, the double GUDHI computes
-        self.values = d
-        self.a_to_b = _rows_sorted_by_distance(i, j, d, pa.size)
-        self.b_to_a = _rows_sorted_by_distance(j, i, d, pb.size)
+        self.a_to_b = tuple(found)
+        self.values = self.a_to_b[2]  # max |difference|: the double GUDHI computes
+        self.b_to_a = _transpose(*self.a_to_b, pb.size)
 
     def feasible(self, t):
         """Is there a matching along these pairs of cost <= t (t <= radius)?"""
@@ -249,15 +277,19 @@ def bottleneck_exact(a: np.ndarray, b: np.ndarray, *,
                 float(np.max(np.minimum(pb, nearest_b))))
     top = max(float(pa.max()), float(pb.max()))  # every point to the diagonal: feasible
     max_pairs = max_pairs_per_point * (pa.size + pb.size)
+    limit = np.iinfo(np.int64).max if max_pairs > 2.0**62 else int(max_pairs)
+    by_x = np.argsort(b[:, 0], kind="stable")
+    bx, by = np.ascontiguousarray(b[by_x, 0]), np.ascontiguousarray(b[by_x, 1])
     below, radius = -np.inf, lower
     while True:
-        if tree_a.count_neighbors(tree_b, radius, p=np.inf) > max_pairs:
+        *found, count = _pairs_within(a, bx, by, by_x, radius, limit)
+        if count > limit:
             return _gudhi(a, b, pa, pb)
-        pairs = _Pairs(tree_a, tree_b, pa, pb, radius)
+        pairs = _Pairs(found, pa, pb, radius)
         if pairs.feasible(radius):
             break
         below = radius
-        radius = min(2.0 * radius, top) if radius > 0 else top * 2.0 ** -30
+        radius = min(GROWTH * radius, top) if radius > 0 else top * 2.0 ** -30
     if radius == lower:
         return lower  # a candidate value, and a lower bound
     return pairs.smallest_feasible(below)
