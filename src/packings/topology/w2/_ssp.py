@@ -541,7 +541,7 @@ def _warm_prices(n, m, dB, mateB, piS, piT, everbid, ownerB):
 
 
 @njit(cache=True, nogil=True)
-def _to_ssp_state(n, m, indptr, indices, cost, dA, dB, asg, everbid, state, warm):
+def _to_ssp_state(n, m, indptr, indices, cost, dA, dB, asg, everbid, state):
     """The auction's assignment `asg` as an exact SSP state: piS_i = max_j (piT_j - c_ij),
     rows whose matched arc is not tight freed, B points nobody bid for left on the diagonal.
     Returns the number of rows left free."""
@@ -553,7 +553,7 @@ def _to_ssp_state(n, m, indptr, indices, cost, dA, dB, asg, everbid, state, warm
         mateB[j] = -1
         if abs(piT[j]) > big:
             big = abs(piT[j])
-    tol = 1e-13 * big if warm else 0.0
+    tol = 1e-13 * big
     nfree = 0
     for i in range(n):
         best = piT[m] - dA[i]
@@ -593,83 +593,61 @@ def _to_ssp_state(n, m, indptr, indices, cost, dA, dB, asg, everbid, state, warm
 
 
 @njit(cache=True, nogil=True)
-def auction_init(n, m, indptr, indices, cost, dA, dB, state, eps0, epsf, theta, max_bids,
-                 warm=False):
-    """Warm start for ``solve_sparse_transport``: forward auction with epsilon-scaling on
-    the candidate graph (Bertsekas), then conversion into an exact SSP state.
+def auction_rebid(n, m, indptr, indices, cost, dA, dB, state, eps, max_bids):
+    """The free rows of an SSP state bid once at ``eps`` (a forward auction on the candidate
+    graph, Bertsekas), and the result becomes an exact SSP state again: short augmenting
+    paths for the rows that column generation freed.
 
     The problem is read as an asymmetric assignment: every A_i takes a B_j (cost c_ij) or
     the diagonal (cost dA_i, no competition: DT has room for all); a B_j that nobody takes
-    stays with its diagonal copy (cost dB_j).  With piT_j = dB_j at the start and piT only
-    decreasing (a bid lowers piT_j1 by w2 - w1 + eps), the arcs DS -> B_j keep reduced cost
-    >= 0 and stay tight for every B_j never bid for, so the diagonal needs no bidding.
-    After the last phase (or ``max_bids`` bids), piS_i = max_j (piT_j - c_ij) makes every
-    reduced cost >= 0 exactly; rows whose matched arc is not tight are freed, and SSP
-    finishes exactly.  Returns (number of bids, number of rows left free).
-
-    With ``warm`` the state must be an SSP state (reduced costs >= 0, flowed arcs tight,
-    DS -> DT tight when it carries flow): potentials are shifted so that piT[DT] = 0,
-    only the free rows bid (one phase at ``epsf``), the others keep their assignment."""
+    stays with its diagonal copy (cost dB_j).  The state must be an SSP state (reduced costs
+    >= 0, flowed arcs tight, DS -> DT tight when it carries flow): potentials are shifted
+    so that piT[DT] = 0 and piT only decreases (a bid lowers piT_j1 by w2 - w1 + eps), so
+    the arcs DS -> B_j keep reduced cost >= 0 and stay tight for every B_j never bid for.
+    After ``max_bids`` bids at most, piS_i = max_j (piT_j - c_ij) makes every reduced cost
+    >= 0 exactly; rows whose matched arc is not tight are freed, and SSP finishes exactly.
+    Returns (number of bids, number of rows left free)."""
     mateA, mateB, costB, piS, piT, fbox = state
     ownerB = np.full(m, -1, np.int64)
     asg = np.full(n, -1, np.int64)  # B index, m for diagonal, -1 unassigned
     everbid = np.zeros(m, np.bool_)
     queue = np.empty(n, np.int64)
     bids = 0
-    eps = eps0
-    if warm:
-        _warm_prices(n, m, dB, mateB, piS, piT, everbid, ownerB)
-        eps = epsf
-    else:
-        for j in range(m):
-            piT[j] = dB[j]
-        piT[m] = 0.0
-    while True:
-        nq = 0
-        if warm:
-            for i in range(n):
-                asg[i] = mateA[i]
-                if mateA[i] == -1:
-                    queue[nq] = i
-                    nq += 1
-        else:
-            # new phase: every person bids again
-            for j in range(m):
-                ownerB[j] = -1
-            for i in range(n):
-                asg[i] = -1
-                queue[nq] = n - 1 - i
-                nq += 1
-        while nq > 0 and bids < max_bids:
-            nq -= 1
-            i = queue[nq]
-            w1 = dA[i] - piT[m]
-            j1 = m
-            w2 = INF
-            for e in range(indptr[i], indptr[i + 1]):
-                j = indices[e]
-                w = cost[e] - piT[j]
-                if w < w1:
-                    w2 = w1
-                    w1 = w
-                    j1 = j
-                elif w < w2:
-                    w2 = w
-            bids += 1
-            if j1 == m:
-                asg[i] = m
-                continue
-            piT[j1] -= (w2 - w1) + eps
-            everbid[j1] = True
-            old = ownerB[j1]
-            ownerB[j1] = i
-            asg[i] = j1
-            if old >= 0:
-                asg[old] = -1
-                queue[nq] = old
-                nq += 1
-        if warm or bids >= max_bids or eps <= epsf:
-            break
-        eps = max(eps / theta, epsf)
-    nfree = _to_ssp_state(n, m, indptr, indices, cost, dA, dB, asg, everbid, state, warm)
+    _warm_prices(n, m, dB, mateB, piS, piT, everbid, ownerB)
+    nq = 0
+    for i in range(n):
+        asg[i] = mateA[i]
+        if mateA[i] == -1:
+            queue[nq] = i
+            nq += 1
+    while nq > 0 and bids < max_bids:
+        nq -= 1
+        i = queue[nq]
+        w1 = dA[i] - piT[m]
+        j1 = m
+        w2 = INF
+        for e in range(indptr[i], indptr[i + 1]):
+            j = indices[e]
+            w = cost[e] - piT[j]
+            if w < w1:
+                w2 = w1
+                w1 = w
+                j1 = j
+            elif w < w2:
+                w2 = w
+        bids += 1
+        if j1 == m:
+            asg[i] = m
+            continue
+        piT[j1] -= (w2 - w1) + eps
+        everbid[j1] = True
+        old = ownerB[j1]
+        ownerB[j1] = i
+        asg[i] = j1
+        if old >= 0:
+            asg[old] = -1
+            queue[nq] = old
+            nq += 1
+    nfree = _to_ssp_state(n, m, indptr, indices, cost, dA, dB, asg, everbid, state)
     return bids, nfree
+

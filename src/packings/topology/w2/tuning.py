@@ -24,7 +24,6 @@ class Tuning:
     # --- successive shortest paths (local matchings) ------------------------------------------
     ssp_budget: float = 40.0  # SSP work budget of a local matching, touched nodes per node
     rebid_eps: float = 0.003  # eps (x the mean candidate cost) at which freed rows rebid
-    rebid_theta: float = 10.0  # ... its eps-scaling factor
     rebid_bids_per_node: int = 100  # ... and its bid budget: this per node
     rebid_bids_per_arc: int = 10  # ... plus this per candidate arc
     # --- forward-reverse auction (non-local matchings) ----------------------------------------
