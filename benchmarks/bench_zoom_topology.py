@@ -4,7 +4,10 @@ rule, with the W2 part alone, the W2 pairs that ended in exact SSP (the auction'
 budget ran out) and the ratio to the window of mu = 0.1.
 
     python benchmarks/bench_zoom_topology.py results/default            # every zoom window
-    python benchmarks/bench_zoom_topology.py results/default --rate 1e-06
+    python benchmarks/bench_zoom_topology.py results/default --rate 1e-06 [--seed 2024]
+
+RESULTS is a preset's folder (its first realisation, or ``--seed``) or one realisation's.
+Prints a Markdown table; asserts nothing.
 """
 
 from __future__ import annotations
@@ -25,9 +28,16 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("results", type=Path)
     ap.add_argument("--rate", default="1e-06")
+    ap.add_argument("--seed", type=int, default=None, help="realisation (default: the first)")
     args = ap.parse_args()
     numba.set_num_threads(1)  # as the workflow's topology rule (threads: 1)
-    runs = sorted((args.results / "sim").glob(f"zoom_mu*_rate{args.rate}.h5"),
+    real = args.results
+    if not (real / "sim").is_dir():
+        seeds = sorted(real.glob("seed*"))
+        if args.seed is None and not seeds:
+            raise SystemExit(f"{real}: no sim/ folder and no seed*/ realisation in it")
+        real = real / f"seed{args.seed}" if args.seed is not None else seeds[0]
+    runs = sorted((real / "sim").glob(f"zoom_mu*_rate{args.rate}.h5"),
                   key=lambda p: float(re.search(r"mu([0-9.e+-]+)_rate", p.name).group(1)))
     dist.wasserstein(np.array([[1.0, 0.0], [0.5, 0.2]]), np.array([[0.9, 0.0]]),
                      method="sparse")  # compile outside the timings
