@@ -146,3 +146,24 @@ def test_gudhis_value_is_snapped_to_the_candidate_or_recomputed_exactly(monkeypa
     d = np.maximum(np.abs(a[:, None, 0] - b[None, :, 0]), np.abs(a[:, None, 1] - b[None, :, 1]))
     assert np.array_equal(np.unique(B._pairs_in_band(a, b, lo, hi)),
                           np.unique(d[(d >= lo) & (d <= hi)]))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("limit", [4, B.MAX_PAIRS_PER_POINT, np.inf])
+def test_random_pairs_of_every_kind_equal_gudhi_exact(limit):
+    """200 random pairs per path (spread over 1e-6 .. 1e3, ties on a grid, near-copies of
+    one diagram with a few points more), with the hand-over to GUDHI at 4 pairs per point
+    (nearly always), at the default limit and never: every value equal to GUDHI's e = 0."""
+    rng = np.random.default_rng(123)
+    for case in range(200):
+        n, m = (int(x) for x in rng.integers(1, 300, 2))
+        scale = float(rng.choice([1e-6, 1.0, 1e3]))
+        kind = case % 3
+        if kind == 1:
+            a, b = _grid_diagram(rng, n, 0.125 * scale), _grid_diagram(rng, m, 0.125 * scale)
+        else:
+            a, b = random_diagram(rng, n, scale), random_diagram(rng, m, scale)
+        if kind == 2:
+            b = np.vstack([a * (1 + 1e-4 * rng.standard_normal(a.shape)), b[:3]])
+            b[:, 0] = np.maximum(b[:, 0], b[:, 1])
+        assert B.bottleneck_exact(a, b, max_pairs_per_point=limit) == _gudhi_exact(a, b), case
