@@ -326,7 +326,7 @@ def test_solver_race_reraises_auction_errors(monkeypatch, restore_threads):
     def broken(*args, **kw):
         raise RuntimeError("auction failed")
 
-    monkeypatch.setattr(strategy, "solve_auction", broken)
+    monkeypatch.setattr(strategy.AuctionRun, "to_check", broken)
     _threads(2)
     a = T.diagrams(*_net(2500, 23)[:3])[1]
     b = T.diagrams(*_net(2500, 24)[:3])[1]

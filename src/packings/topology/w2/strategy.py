@@ -14,7 +14,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .auction import solve_auction
+from .auction import AuctionRun, solve_auction
 from .candidates import build_tree, candidates, line_arcs
 from .points import diagonal_cost, w2_pot
 from .ssp import solve_ssp
@@ -96,8 +96,8 @@ def local_or_not(a, b, rows, cols, info: W2Info, t: Tuning, trees):
 
     Below ``race_nodes`` points: SSP, and where its budget runs out, the auction.  From
     ``race_nodes`` on the auction's locality check decides (part-way through its first
-    solve, `auction.solve_auction`): not local, the auction alone; local, SSP under its
-    budget, then the auction if that runs out (or SSP alone if the auction stopped before
+    solve, `auction.AuctionRun`): not local, the auction alone; local, SSP under its
+    budget, then the auction if that runs out (or SSP alone if the auction finished before
     its check).  With two or more Numba threads the two run side by side from the start
     and the loser is stopped (`_race`): the same value and record as with one thread
     (`_in_turn`), without the wait for a failing SSP attempt or for the check."""
@@ -106,88 +106,76 @@ def local_or_not(a, b, rows, cols, info: W2Info, t: Tuning, trees):
     def ssp(part, stop=None):
         return solve_ssp(a, b, rows, cols, part, t, True, trees[1], stop)
 
-    def auction(part, stop=None, on_verdict=None):
-        return solve_auction(a, b, rows, cols, part, t, trees, stop, on_verdict)
-
     if n + m < t.race_nodes or not (t.widen > 1 and t.k < max(n, m)):
         val, exceeded = ssp(info)
         if val is None and exceeded:
-            val = auction(info)
+            val = solve_auction(a, b, rows, cols, info, t, trees)
         return val, exceeded
-    parts = {"ssp": W2Info.empty(), "auction": W2Info.empty()}
-    run = _race if racing(n + m, t) else _in_turn
-    far, (sval, exceeded), aval = run(ssp, auction, parts)
+    ssp_part, auction_part = W2Info.empty(), W2Info.empty()
+    run = AuctionRun(a, b, rows, cols, auction_part, t, trees)
+    far, (sval, exceeded), aval = (_race if racing(n + m, t) else _in_turn)(
+        lambda stop=None: ssp(ssp_part, stop), run)
     if far:
-        info.merge(parts["auction"])
+        info.merge(auction_part)
         return aval, True
-    info.merge(parts["ssp"])
+    info.merge(ssp_part)
     if not (sval is None and exceeded):
         return sval, exceeded
-    info.merge(parts["auction"])
+    info.merge(auction_part)
     return aval, exceeded
 
 
-def _in_turn(ssp, auction, parts):
+def _in_turn(ssp, run: AuctionRun):
     """One thread: the auction to its locality check, then SSP if local (see
-    `local_or_not`).  Returns (not local, (SSP value, its budget ran out), auction value)."""
-    box = {}
-
-    def on_verdict(far):
-        box["far"] = far
-        if far:
-            return True
-        box["ssp"] = ssp(parts["ssp"])
-        sval, exceeded = box["ssp"]
-        return sval is None and exceeded  # the auction goes on only if SSP gave up
-
-    aval = auction(parts["auction"], None, on_verdict)
-    if "ssp" not in box and not box.get("far", False):
-        box["ssp"] = ssp(parts["ssp"])  # the auction stopped before its check
-    return box.get("far", False), box.get("ssp", (None, True)), aval
+    `local_or_not`), and the rest of the auction only if needed.  Returns (not local,
+    (SSP value, its budget ran out), auction value)."""
+    far = run.to_check()
+    if far:
+        return True, (None, True), run.finish()
+    sres = ssp()
+    if far is None or (sres[0] is None and sres[1]):  # it finished first, or SSP gave up
+        return False, sres, run.finish()
+    return False, sres, None
 
 
-def _race(ssp, auction, parts):
+def _race(ssp, run: AuctionRun):
     """Two threads: the auction on a second thread beside SSP (see `local_or_not`); SSP is
     stopped when the auction's check finds the matching not local, the auction when SSP
     settled a local one.  Returns as `_in_turn`."""
     import numba
 
-    stop_ssp, stop_auction = np.zeros(1, np.int8), np.zeros(1, np.int8)
+    stop_ssp = np.zeros(1, np.int8)
     decided = threading.Event()
-    box = {"far": False}
+    result = {"far": False}  # what the auction's thread leaves behind
     threads = numba.get_num_threads()
 
-    def on_verdict(far):
-        box["far"] = far
-        if far:
-            stop_ssp[0] = 1
-        decided.set()
-        return True
-
-    def run():
+    def run_auction():
         try:
             numba.set_num_threads(threads)  # the caller's share (the setting is per thread)
-            box["auction"] = auction(parts["auction"], stop_auction, on_verdict)
+            result["far"] = bool(run.to_check())
+            if result["far"]:
+                stop_ssp[0] = 1
+            decided.set()
+            result["value"] = run.finish()
         except BaseException as exc:  # re-raised in the calling thread
-            box["error"] = exc
+            result["error"] = exc
         finally:
             decided.set()
 
-    worker = threading.Thread(target=run, name="w2-auction", daemon=True)
+    worker = threading.Thread(target=run_auction, name="w2-auction", daemon=True)
     worker.start()
     try:
-        sres = ssp(parts["ssp"], stop_ssp)
+        sres = ssp(stop_ssp)
         decided.wait()
     except BaseException:
-        stop_auction[0] = 1
+        run.stop[0] = 1
         worker.join()
         raise
-    if not box["far"] and not (sres[0] is None and sres[1]):
-        stop_auction[0] = 1  # SSP settled a local matching
+    if not result["far"] and not (sres[0] is None and sres[1]):
+        run.stop[0] = 1  # SSP settled a local matching
     worker.join()
-    if "error" in box:
-        raise box["error"]
-    if box["far"]:
+    if "error" in result:
+        raise result["error"]
+    if result["far"]:
         sres = (None, True)
-        parts["ssp"] = W2Info.empty()
-    return box["far"], sres, box.get("auction")
+    return result["far"], sres, result.get("value")
