@@ -51,21 +51,26 @@ def to_diagonal(x):
 
 
 @njit(cache=True)
-def _covers_far_rows(indptr, indices, weights, far, threshold, n_cols):
+def _covers_far_rows(indptr, indices, weights, far, threshold, edge_of, row_of):
     """Can every row with ``far`` True be matched to a column along the edges of weight
     <= threshold (CSR graph indptr, indices, weights)?  Hopcroft-Karp, stopping with False
     as soon as a phase finds no augmenting path while a far row is unmatched.  Rows whose
     search failed are marked dead for the rest of the phase (without it the search is
     exponential on layered graphs, as scipy's ``maximum_bipartite_matching`` is: scipy
-    issue 26147)."""
+    issue 26147).  The matching starts from ``edge_of`` (each row's matched edge, -1: none)
+    and ``row_of`` (each column's row), pruned to the far rows and the edges within the
+    threshold, and is left there (a maximum matching of the far rows when False)."""
     n_rows = indptr.size - 1
     dead = np.iinfo(np.int64).max
-    col_of = np.full(n_rows, -1, dtype=np.int64)
-    row_of = np.full(n_cols, -1, dtype=np.int64)
     stop = indptr[1:]
     unmatched = 0
+    for u in range(n_rows):  # what of the given matching is allowed here
+        e = edge_of[u]
+        if e >= 0 and (not far[u] or weights[e] > threshold):
+            row_of[indices[e]] = -1
+            edge_of[u] = -1
     for u in range(n_rows):  # greedy start, the nearest free partner: most rows find one
-        if not far[u]:
+        if not far[u] or edge_of[u] >= 0:
             continue
         unmatched += 1
         reach, best, nearest = False, -1, np.inf
@@ -74,12 +79,12 @@ def _covers_far_rows(indptr, indices, weights, far, threshold, n_cols):
                 continue
             reach = True
             if row_of[indices[k]] < 0 and weights[k] < nearest:
-                best, nearest = indices[k], weights[k]
+                best, nearest = k, weights[k]
         if not reach:
             return False  # a far point with no partner within the threshold
         if best >= 0:
-            row_of[best] = u
-            col_of[u] = best
+            row_of[indices[best]] = u
+            edge_of[u] = best
             unmatched -= 1
     level = np.empty(n_rows, dtype=np.int64)
     queue = np.empty(n_rows, dtype=np.int64)
@@ -88,7 +93,7 @@ def _covers_far_rows(indptr, indices, weights, far, threshold, n_cols):
     while unmatched > 0:
         tail = 0
         for u in range(n_rows):
-            if far[u] and col_of[u] < 0:
+            if far[u] and edge_of[u] < 0:
                 level[u] = 0
                 queue[tail] = u
                 tail += 1
@@ -112,7 +117,7 @@ def _covers_far_rows(indptr, indices, weights, far, threshold, n_cols):
             return False
         edge[:] = indptr[:-1]
         for start in range(n_rows):
-            if not far[start] or col_of[start] >= 0 or level[start] != 0:
+            if not far[start] or edge_of[start] >= 0 or level[start] != 0:
                 continue
             top = 0
             stack[0] = start
@@ -130,9 +135,8 @@ def _covers_far_rows(indptr, indices, weights, far, threshold, n_cols):
                 if w < 0:  # a free column: flip the path on the stack
                     for t in range(top, -1, -1):
                         x = stack[t]
-                        y = indices[edge[x] - 1]
-                        row_of[y] = x
-                        col_of[x] = y
+                        edge_of[x] = edge[x] - 1
+                        row_of[indices[edge_of[x]]] = x
                         level[x] = dead
                     unmatched -= 1
                     break
@@ -201,11 +205,19 @@ class _Pairs:
         self.a_to_b = tuple(found)
         self.values = self.a_to_b[2]  # max |difference|: the double GUDHI computes
         self.b_to_a = _transpose(*self.a_to_b, pb.size)
+        self.matchings = [(np.full(n, -1, np.int64), np.full(m, -1, np.int64))
+                          for n, m in ((pa.size, pb.size), (pb.size, pa.size))]
 
     def feasible(self, t):
-        """Is there a matching along these pairs of cost <= t (t <= radius)?"""
-        return (_covers_far_rows(*self.a_to_b, self.pa > t, t, self.pb.size)
-                and _covers_far_rows(*self.b_to_a, self.pb > t, t, self.pa.size))
+        """Is there a matching along these pairs of cost <= t (t <= radius)?  Each test
+        starts from the matchings of the last feasible one (pruned to what t allows): in
+        the bisection they need only a few augmenting paths more."""
+        trial = [tuple(x.copy() for x in match) for match in self.matchings]
+        if not (_covers_far_rows(*self.a_to_b, self.pa > t, t, *trial[0])
+                and _covers_far_rows(*self.b_to_a, self.pb > t, t, *trial[1])):
+            return False
+        self.matchings = trial
+        return True
 
     def smallest_feasible(self, below):
         """The smallest candidate value in (below, radius], given that the radius is."""
