@@ -16,8 +16,9 @@ Why this works:
   candidate is the distance, exactly: no tolerance, and each value is computed as GUDHI
   computes it, so the two agree to the bit.
 * Every point pays at least the smaller of its distance to the diagonal and its distance
-  to the nearest point of the other diagram: the largest of these is a lower bound, often
-  the answer between consecutive frames.  From it the threshold grows by ``GROWTH``
+  to the nearest point of the other diagram (a sweep over the other diagram sorted by
+  birth finds it): the largest of these is a lower bound, often the answer between
+  consecutive frames.  From it the threshold grows by ``GROWTH``
   until feasible, then a binary search over the candidates finds the distance.
 * The pairs searched are those within the current threshold, listed by a sweep over B
   sorted by birth, so the graphs stay as sparse as the answer allows; rows are not
@@ -196,6 +197,34 @@ def _pairs_within(a, bx, by, b_index, radius, limit):
     return indptr, cols, dist, indptr[n]
 
 
+@njit(cache=True)
+def _pays_at_least(a, pa, bx, by):
+    """For every point of A the smaller of its distance to the diagonal (``pa``) and its
+    L-infinity distance to the nearest point of B (given sorted by its first coordinate,
+    ``bx``, ``by``): what a matching makes it pay at least.  A sweep outwards from its
+    place in ``bx``, stopping where the first coordinate alone is farther."""
+    out = pa.copy()
+    nb = bx.size
+    pos = np.searchsorted(bx, a[:, 0])
+    for i in range(a.shape[0]):
+        x, y, best = a[i, 0], a[i, 1], out[i]
+        lo, hi = pos[i] - 1, pos[i]
+        while True:
+            d_lo = x - bx[lo] if lo >= 0 else np.inf
+            d_hi = bx[hi] - x if hi < nb else np.inf
+            if min(d_lo, d_hi) >= best:
+                break
+            if d_lo <= d_hi:
+                d = max(d_lo, abs(y - by[lo]))
+                lo -= 1
+            else:
+                d = max(d_hi, abs(y - by[hi]))
+                hi += 1
+            best = min(best, d)
+        out[i] = best
+    return out
+
+
 class _Pairs:
     """The pairs of points of A and B within ``radius`` (L-infinity), as CSR graphs in both
     directions (``found``: `_pairs_within`'s graph over A's rows)."""
@@ -277,8 +306,6 @@ def _gudhi(a, b, pa, pb):
 def bottleneck_exact(a: np.ndarray, b: np.ndarray, *,
                      max_pairs_per_point: float = MAX_PAIRS_PER_POINT) -> float:
     """Exact bottleneck distance of two non-empty diagrams (rows ``(birth, death)``)."""
-    from scipy.spatial import cKDTree
-
     a = np.asarray(a, dtype=np.float64)
     b = np.asarray(b, dtype=np.float64)
     # farthest from the diagonal first: the greedy start and the searches take the points
@@ -286,16 +313,14 @@ def bottleneck_exact(a: np.ndarray, b: np.ndarray, *,
     a = np.ascontiguousarray(a[np.argsort(-to_diagonal(a), kind="stable")])
     b = np.ascontiguousarray(b[np.argsort(-to_diagonal(b), kind="stable")])
     pa, pb = to_diagonal(a), to_diagonal(b)
-    tree_a, tree_b = cKDTree(a), cKDTree(b)
-    nearest_a, _ = tree_b.query(a, k=1, p=np.inf)
-    nearest_b, _ = tree_a.query(b, k=1, p=np.inf)
-    lower = max(float(np.max(np.minimum(pa, nearest_a))),
-                float(np.max(np.minimum(pb, nearest_b))))
+    by_x, ax = np.argsort(b[:, 0], kind="stable"), np.argsort(a[:, 0], kind="stable")
+    bx, by = np.ascontiguousarray(b[by_x, 0]), np.ascontiguousarray(b[by_x, 1])
+    lower = max(float(np.max(_pays_at_least(a, pa, bx, by))),
+                float(np.max(_pays_at_least(b, pb, np.ascontiguousarray(a[ax, 0]),
+                                            np.ascontiguousarray(a[ax, 1])))))
     top = max(float(pa.max()), float(pb.max()))  # every point to the diagonal: feasible
     max_pairs = max_pairs_per_point * (pa.size + pb.size)
     limit = np.iinfo(np.int64).max if max_pairs > 2.0**62 else int(max_pairs)
-    by_x = np.argsort(b[:, 0], kind="stable")
-    bx, by = np.ascontiguousarray(b[by_x, 0]), np.ascontiguousarray(b[by_x, 1])
     below, radius = -np.inf, lower
     while True:
         *found, count = _pairs_within(a, bx, by, by_x, radius, limit)
