@@ -337,7 +337,7 @@ def test_switching_threads_between_calls_keeps_the_bits():
 
 def test_iter_frames_reads_each_frame_as_read_frame_does(tmp_path):
     from packings.dem.run import simulate
-    from packings.io import iter_frames, n_frames, read_frame
+    from packings.io import iter_contact_frames, iter_frames, n_frames, read_frame
 
     scene = _scene(tmp_path, 60, [{"strain_rate": 1e-4, "until": {"steps": 30000}}])
     simulate(scene, tmp_path / "run.h5", progress=False)
@@ -353,6 +353,14 @@ def test_iter_frames_reads_each_frame_as_read_frame_does(tmp_path):
             assert np.array_equal(a["x"], b["x"]) and a["contacts"].equals(b["contacts"])
     with pytest.raises(IndexError, match="out of range"):
         list(iter_frames(run, [count]))
+    lean = list(iter_contact_frames(run))  # what the force networks need, the same values
+    assert len(lean) == count and len(lean[-1]["contacts"]["i"]) > 0
+    for a, b in zip(lean, iter_frames(run), strict=True):
+        assert (a["index"], a["step"], a["phi"], a["n_particles"]) == (
+            b["index"], b["step"], b["phi"], b["x"].shape[0])
+        assert len(a["contacts"]["i"]) == len(b["contacts"])
+        for col in ("i", "j", "fn", "ft"):
+            assert np.array_equal(a["contacts"][col], b["contacts"][col].to_numpy())
 
 
 def test_stop_signals_leave_no_file_descriptor_or_handler_behind():

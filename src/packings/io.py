@@ -516,6 +516,25 @@ def read_frame(path: str | Path, k: int = -1) -> dict:
         return _frame(f, k % count, count)
 
 
+def iter_contact_frames(path: str | Path):
+    """The frames of a run in order, only what a force network needs: ``index``, ``step``,
+    ``phi``, ``n_particles`` and ``contacts`` (i, j, fn, ft = |f_t|, as in `read_frame`), the
+    file opened once.  A fifth of `iter_frames`' reading time (it reads every array)."""
+    with _open(path) as f:
+        count = _complete_frames(f)
+        fr, c = f["frames"], f["contacts"]
+        start, size = fr["contact_start"][:count], fr["contact_count"][:count]
+        step, phi = fr["step"][:count], fr["phi"][:count]
+        n_particles = int(f["particles/d"].shape[0])
+        for k in range(count):
+            sl = slice(int(start[k]), int(start[k] + size[k]))
+            ft = c["ft"][sl]
+            yield {"index": k, "step": step[k].item(), "phi": phi[k].item(),
+                   "n_particles": n_particles,
+                   "contacts": {"i": c["i"][sl], "j": c["j"][sl], "fn": c["fn"][sl],
+                                "ft": np.sqrt((ft**2).sum(axis=1)) if size[k] else np.zeros(0)}}
+
+
 def iter_frames(path: str | Path, frames=None):
     """The frames of a run in order (as `read_frame` returns them), the file opened once;
     `frames`: an iterable of indices (negative from the end), default all."""

@@ -11,7 +11,14 @@ import numpy as np
 import pandas as pd
 
 from packings.analysis.contacts import contact_changes
-from packings.io import create_diagrams_file, iter_frames, n_frames, read_meta, read_series
+from packings.io import (
+    create_diagrams_file,
+    iter_contact_frames,
+    iter_frames,
+    n_frames,
+    read_meta,
+    read_series,
+)
 from packings.topology import FrameTopology, distances_table, measures_table, write_diagrams
 
 
@@ -61,9 +68,9 @@ def topology_of_run(run: str | Path, diagrams_out: str | Path | None = None,
     h5 = create_diagrams_file(diagrams_out) if diagrams_out else None
     t0 = time.perf_counter()
     try:
-        for k, fr in enumerate(iter_frames(run)):
-            n = fr["x"].shape[0]
-            ft = FrameTopology(fr["contacts"], mu, n_particles=n, flag=flag).compute()
+        for k, fr in enumerate(iter_contact_frames(run)):
+            ft = FrameTopology(fr["contacts"], mu, n_particles=fr["n_particles"],
+                               flag=flag).compute()
             topo.append((k, ft))
             near = series.iloc[int(np.argmin(np.abs(series["step"].to_numpy() - fr["step"])))] \
                 if len(series) else None
