@@ -19,10 +19,9 @@ import time
 from pathlib import Path
 
 import gudhi
-import h5py
 import numpy as np
 
-from packings.topology import bottleneck, read_diagrams
+from packings.topology import bottleneck
 
 sys.path.insert(0, str(Path(__file__).parent))
 
@@ -31,23 +30,6 @@ def _gudhi(a, b, e=None):
     a, b = np.asarray(a, float).reshape(-1, 2), np.asarray(b, float).reshape(-1, 2)
     return float(gudhi.bottleneck_distance(np.ascontiguousarray(a[:, ::-1]),
                                            np.ascontiguousarray(b[:, ::-1]), e))
-
-
-def window_pairs(results: Path, seed: str | None):
-    real = sorted(results.glob("seed*"))[0] if seed is None else results / f"seed{seed}"
-    rates = {p.name.split("_rate")[1].split("_")[0]
-             for p in (real / "topology").glob("zoom_mu*_rate*_diagrams.h5")}
-    rate = max(rates, key=float)  # the base (fastest) zoom rate
-    for path in sorted((real / "topology").glob(f"zoom_mu*_rate{rate}_diagrams.h5")):
-        mu = path.name.split("_mu")[1].split("_rate")[0]
-        with h5py.File(path, "r") as h5:
-            frames = [read_diagrams(h5[k])[0] for k in sorted(h5)]
-        for fa, fb in zip(frames[:-1], frames[1:], strict=True):
-            for net in fa:
-                if net in fb:
-                    for d in (0, 1):
-                        if len(fa[net][d]) and len(fb[net][d]):
-                            yield mu, fa[net][d], fb[net][d]
 
 
 def _timed(f, pairs):
@@ -78,6 +60,7 @@ def main() -> None:
     ap.add_argument("--sizes", type=int, nargs="*", default=[500, 2000, 5000])
     args = ap.parse_args()
     from bench_topology import cases
+    from zoom_pairs import zoom_window_pairs
 
     bottleneck(*list(cases(500))[0][1:])  # compile
     for size in args.sizes:
@@ -86,8 +69,9 @@ def main() -> None:
     if args.results is None:
         return
     by_mu: dict[str, list] = {}
-    for mu, a, b in window_pairs(args.results, args.seed):
-        by_mu.setdefault(mu, []).append((a, b))
+    for mu, a, b in zoom_window_pairs(args.results, args.seed):
+        if len(a) and len(b):
+            by_mu.setdefault(mu, []).append((a, b))
     total = np.zeros(2)
     for mu, pairs in sorted(by_mu.items(), key=lambda kv: float(kv[0])):
         total += compare(f"zoom window mu={mu}", pairs)

@@ -21,11 +21,12 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-import h5py
 import numba
 
-from packings.topology import read_diagrams, wasserstein
+from packings.topology import wasserstein
 from packings.topology.w2 import TUNING
+
+sys.path.insert(0, str(Path(__file__).parent))  # bench_topology, zoom_pairs
 
 VARIANTS = {
     "as is": {},
@@ -40,25 +41,14 @@ VARIANTS = {
 
 
 def window_pairs(results: Path, seed: str | None, smallest: int = TUNING.small):
-    real = sorted(results.glob("seed*"))[0] if seed is None else results / f"seed{seed}"
-    rate = None
-    for path in sorted((real / "topology").glob("zoom_mu*_rate*_diagrams.h5")):
-        r = path.name.split("_rate")[1].split("_")[0]
-        rate = r if rate is None or float(r) > float(rate) else rate  # the base rate is the
-    for path in sorted((real / "topology").glob(f"zoom_mu*_rate{rate}_diagrams.h5")):  # fastest
-        with h5py.File(path, "r") as h5:
-            frames = [read_diagrams(h5[k])[0] for k in sorted(h5)]
-        for fa, fb in zip(frames[:-1], frames[1:], strict=True):
-            for net in fa:
-                if net in fb:
-                    for d in (0, 1):
-                        a, b = fa[net][d], fb[net][d]
-                        if len(a) + len(b) > smallest:  # the sparse solvers' pairs
-                            yield path.name, a, b
+    """The zoom windows' pairs of more than `smallest` points in all: (mu, a, b)."""
+    from zoom_pairs import zoom_window_pairs
+
+    return [(mu, a, b) for mu, a, b in zoom_window_pairs(results, seed)
+            if len(a) + len(b) > smallest]
 
 
 def bench_pairs(sizes):
-    sys.path.insert(0, str(Path(__file__).parent))
     from bench_topology import cases
 
     for size in sizes:
