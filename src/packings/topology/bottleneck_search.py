@@ -313,17 +313,17 @@ def bottleneck_exact(a: np.ndarray, b: np.ndarray, *,
     a = np.ascontiguousarray(a[np.argsort(-to_diagonal(a), kind="stable")])
     b = np.ascontiguousarray(b[np.argsort(-to_diagonal(b), kind="stable")])
     pa, pb = to_diagonal(a), to_diagonal(b)
-    by_x, ax = np.argsort(b[:, 0], kind="stable"), np.argsort(a[:, 0], kind="stable")
-    bx, by = np.ascontiguousarray(b[by_x, 0]), np.ascontiguousarray(b[by_x, 1])
+    b_by_x, a_by_x = np.argsort(b[:, 0], kind="stable"), np.argsort(a[:, 0], kind="stable")
+    bx, by = np.ascontiguousarray(b[b_by_x, 0]), np.ascontiguousarray(b[b_by_x, 1])
+    ax, ay = np.ascontiguousarray(a[a_by_x, 0]), np.ascontiguousarray(a[a_by_x, 1])
     lower = max(float(np.max(_pays_at_least(a, pa, bx, by))),
-                float(np.max(_pays_at_least(b, pb, np.ascontiguousarray(a[ax, 0]),
-                                            np.ascontiguousarray(a[ax, 1])))))
+                float(np.max(_pays_at_least(b, pb, ax, ay))))
     top = max(float(pa.max()), float(pb.max()))  # every point to the diagonal: feasible
     max_pairs = max_pairs_per_point * (pa.size + pb.size)
     limit = np.iinfo(np.int64).max if max_pairs > 2.0**62 else int(max_pairs)
     below, radius = -np.inf, lower
     while True:
-        *found, count = _pairs_within(a, bx, by, by_x, radius, limit)
+        *found, count = _pairs_within(a, bx, by, b_by_x, radius, limit)
         if count > limit:
             return _gudhi(a, b, pa, pb)
         pairs = _Pairs(found, pa, pb, radius)
