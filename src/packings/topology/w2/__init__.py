@@ -46,7 +46,8 @@ def wasserstein(a, b, *, method: str = "auto", k: int | None = None, rtol: float
         'sparse'.
     k : int
         Nearest neighbours per point (both directions) in the candidate graph (default 32,
-        and 16 in pairs of fewer than ``Tuning.race_nodes`` points).
+        and 16 in pairs of fewer than ``Tuning.race_nodes`` points, whose first SSP attempt
+        takes the nearest ``Tuning.k_ssp`` = 8 of them; given, k is used throughout).
     rtol : float
         Accept the sparse solution when the proven optimality gap on W2^2 is at most
         ``rtol * W2^2``; the returned value is then within a relative ``rtol / 2``
@@ -54,15 +55,17 @@ def wasserstein(a, b, *, method: str = "auto", k: int | None = None, rtol: float
         largest term per point, if that is larger).  The default 1e-11 is exact for all
         practical purposes; larger values are an approximate mode with that error bound.
     small : int
-        Pairs of at most this many points in all go to POT (default 300).
+        Pairs of at most this many points in all go to POT (default 0: none; the sparse
+        solvers are as fast on the small pairs, and a process that never calls POT does not
+        pay its import, ~0.7 s).
     return_info : bool
         Also return a :class:`W2Info`.
     tuning : Tuning
         All tuning constants at once (`k`, `rtol`, `small` override theirs).
     """
     t = tuning or TUNING
-    overrides = {key: v for key, v in (("k", k), ("k_small", k), ("rtol", rtol),
-                                        ("small", small)) if v is not None}
+    overrides = {key: v for key, v in (("k", k), ("k_small", k), ("k_ssp", k),
+                                        ("rtol", rtol), ("small", small)) if v is not None}
     if overrides:
         t = replace(t, **overrides)
     val, info = solve(*order_pair(a, b), method, t)

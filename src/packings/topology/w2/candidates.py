@@ -47,14 +47,49 @@ def near_lists(a, b, k, trees):
 def candidates(a, b, k, trees=None):
     """Union of k-nearest-neighbour pairs A->B and B->A (see `near_lists`): (rows, cols)."""
     n, m = a.shape[0], b.shape[0]
-    if k >= max(n, m):  # the complete graph
-        return np.repeat(np.arange(n), m).astype(np.int64), np.tile(np.arange(m), n).astype(np.int64)
+    if k >= max(n, m):
+        return complete_graph(n, m)
     trees = trees if trees is not None else (build_tree(a), build_tree(b))
-    ib, ia = near_lists(a, b, k, trees)
+    return list_arcs(*near_lists(a, b, k, trees))
+
+
+def complete_graph(n, m):
+    """Every arc of the n x m graph: (rows, cols)."""
+    return np.repeat(np.arange(n), m).astype(np.int64), np.tile(np.arange(m), n).astype(np.int64)
+
+
+def list_arcs(ib, ia):
+    """The arcs (rows, cols) of nearest lists (ib, ia) as `near_lists` gives them."""
+    n, m = ib.shape[0], ia.shape[0]
     ka, kb = ib.shape[1], ia.shape[1]
     rows = np.concatenate([np.repeat(np.arange(n), ka), ia.ravel()])
     cols = np.concatenate([ib.ravel(), np.repeat(np.arange(m), kb)])
     return rows.astype(np.int64), cols.astype(np.int64)
+
+
+class Candidates:
+    """The candidate graph of a pair: the k nearest neighbours both ways, queried once, plus
+    the line arcs (``line_ranks`` >= 0, `line_arcs`). ``arcs(k2)`` gives the graph with only
+    the k2 <= k nearest of those lists, without a second query (SSP's first attempt takes
+    fewer than the auction, `strategy.local_or_not`)."""
+
+    def __init__(self, a, b, k, line_ranks, trees):
+        n, m = a.shape[0], b.shape[0]
+        self.k = k
+        self.lists = None if k >= max(n, m) else near_lists(a, b, k, trees)
+        self.n, self.m = n, m
+        self.line = line_arcs(a, b, line_ranks) if line_ranks >= 0 else None
+
+    def arcs(self, k: int | None = None):
+        """(rows, cols) of the graph with the k nearest both ways (default: all queried)."""
+        if self.lists is None:
+            rows, cols = complete_graph(self.n, self.m)
+        else:
+            k = self.k if k is None else min(k, self.k)
+            rows, cols = list_arcs(*(x[:, :k] for x in self.lists))
+        if self.line is not None:
+            rows, cols = np.concatenate([rows, self.line[0]]), np.concatenate([cols, self.line[1]])
+        return rows, cols
 
 
 def line_arcs(a, b, h):

@@ -3,7 +3,8 @@
 All paths are exact: the sparse solvers stop only when a dual certificate over the complete
 graph proves the gap on W2^2 below ``rtol`` (docs/topology.md). What differs is the speed:
 SSP is fastest where nearly every point keeps its nearest partner (consecutive frames), the
-auction where a change of force scale moves every partner far (events), POT on small pairs.
+auction where a change of force scale moves every partner far (events); POT (dense) only
+where asked for or where round-off keeps every certificate from closing.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from dataclasses import replace
 import numpy as np
 
 from .auction import AuctionRun, solve_auction
-from .candidates import build_tree, candidates, line_arcs
+from .candidates import Candidates, build_tree
 from .points import diagonal_cost, w2_pot
 from .ssp import solve_ssp
 from .tuning import TUNING, Tuning, W2Info
@@ -34,7 +35,8 @@ def solve(a: np.ndarray, b: np.ndarray, method: str = "auto",
     # 2. The same diagram (a frame without change): 0.
     if n == m and np.array_equal(a, b):
         return 0.0, W2Info("trivial", 0.0, 0.0)
-    # 3. Small pairs: POT's dense network simplex is exact and faster than any set-up.
+    # 3. POT's dense network simplex where asked for (also for pairs of at most t.small
+    #    points; default none: the sparse solvers are as fast on the small window pairs).
     if method == "pot" or (method == "auto" and n + m <= t.small):
         val = w2_pot(a, b)
         return val, W2Info("pot", val, val)
@@ -65,19 +67,16 @@ def solve_sparse(a, b, t: Tuning = TUNING, init: str = "auction"
     not close (price wars of tied points).  ``init="column"``: exact SSP from column
     reduction only (the reference of the tests)."""
     trees = (build_tree(a), build_tree(b))
-    rows, cols = candidates(a, b, t.k, trees)
-    if t.line_ranks >= 0:
-        r2, c2 = line_arcs(a, b, t.line_ranks)
-        rows, cols = np.concatenate([rows, r2]), np.concatenate([cols, c2])
+    graph = Candidates(a, b, t.k, t.line_ranks, trees)
     info = W2Info.empty()
     if init == "auction":
-        val, exceeded = local_or_not(a, b, rows, cols, info, t, trees)
+        val, exceeded = local_or_not(a, b, graph, info, t, trees)
         if val is not None or not exceeded:
             if val is None:
                 info.method = "failed"
             return val, info
         info.notes.append("auction: certificate not closed, exact SSP")
-    val, _ = solve_ssp(a, b, rows, cols, info, t, False, trees[1])
+    val, _ = solve_ssp(a, b, *graph.arcs(), info, t, False, trees[1])
     if val is None:
         info.method = "failed"
     return val, info
@@ -90,11 +89,12 @@ def racing(nodes: int, t: Tuning = TUNING) -> bool:
     return numba.get_num_threads() >= 2 and nodes >= t.race_nodes
 
 
-def local_or_not(a, b, rows, cols, info: W2Info, t: Tuning, trees):
+def local_or_not(a, b, graph: Candidates, info: W2Info, t: Tuning, trees):
     """SSP under the work budget of a local matching, or the auction.  Returns (value or
     None, whether SSP's budget ran out or SSP was not used).
 
-    Below ``race_nodes`` points: SSP, and where its budget runs out, the auction.  From
+    Below ``race_nodes`` points: SSP on the ``k_ssp`` nearest of the candidate lists, and
+    where its budget runs out, the auction on all of them.  From
     ``race_nodes`` on the auction's locality check decides (part-way through its first
     solve, `auction.AuctionRun`): not local, the auction alone; local, SSP under its
     budget, then the auction if that runs out (or SSP alone if the auction finished before
@@ -102,11 +102,17 @@ def local_or_not(a, b, rows, cols, info: W2Info, t: Tuning, trees):
     and the loser is stopped (`_race`): the same value and record as with one thread
     (`_in_turn`), without the wait for a failing SSP attempt or for the check."""
     n, m = a.shape[0], b.shape[0]
+    if n + m < t.race_nodes:
+        val, exceeded = solve_ssp(a, b, *graph.arcs(t.k_ssp), info, t, True, trees[1])
+        if val is None and exceeded:
+            val = solve_auction(a, b, *graph.arcs(), info, t, trees)
+        return val, exceeded
+    rows, cols = graph.arcs()
 
     def ssp(part, stop=None):
         return solve_ssp(a, b, rows, cols, part, t, True, trees[1], stop)
 
-    if n + m < t.race_nodes or not (t.widen > 1 and t.k < max(n, m)):
+    if not (t.widen > 1 and t.k < max(n, m)):
         val, exceeded = ssp(info)
         if val is None and exceeded:
             val = solve_auction(a, b, rows, cols, info, t, trees)

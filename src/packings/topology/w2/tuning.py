@@ -10,11 +10,12 @@ from dataclasses import dataclass, field
 @dataclass(frozen=True)
 class Tuning:
     # --- which solver ---------------------------------------------------------------------
-    small: int = 300  # POT's dense network simplex up to this many points in both diagrams
+    small: int = 0  # POT's dense network simplex up to this many points in both diagrams
     race_nodes: int = 4000  # from this many points on, the auction's locality check decides
     # --- the candidate graph ----------------------------------------------------------------
     k: int = 32  # nearest neighbours per point, both ways
     k_small: int = 16  # ... in pairs of fewer than race_nodes points (SSP first, no check)
+    k_ssp: int = 8  # ... of which SSP's first attempt there takes the nearest k_ssp
     line_ranks: int = 4  # never-dying points joined to those within 4 ranks of their quantile
     # (-1: no such arcs)
     per_row: int = 16  # violating arcs a certificate adds per row and round
