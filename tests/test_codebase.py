@@ -6,17 +6,29 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 MAX_FUNCTION_LINES = 100
+# Compiled kernels whose split measurably slows them (more than 5 %), with the measurement.
+LONG_KERNELS = {
+    # Dijkstra with each node's relaxation written out: settling a source and a sink node as
+    # two inline="always" helpers returning (size, nt) made SSP on bench_topology's
+    # 20 000-point consecutive pair 11-13 % slower (1 thread, best of 5, interleaved:
+    # 1.90-2.06 s against 1.69-1.80 s), values the same to the bit.
+    "src/packings/topology/w2/_ssp.py:_shortest_path",
+}
 
 
 def test_no_function_in_the_package_is_over_100_lines():
-    long = []
+    long, excepted = [], set()
     for path in sorted((ROOT / "src/packings").rglob("*.py")):
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
                 lines = node.end_lineno - node.lineno + 1
-                if lines > MAX_FUNCTION_LINES:
+                name = f"{path.relative_to(ROOT)}:{node.name}"
+                if lines > MAX_FUNCTION_LINES and name in LONG_KERNELS:
+                    excepted.add(name)
+                elif lines > MAX_FUNCTION_LINES:
                     long.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.name} ({lines})")
     assert not long, f"functions over {MAX_FUNCTION_LINES} lines: " + ", ".join(long)
+    assert excepted == LONG_KERNELS, f"listed but not over the limit: {LONG_KERNELS - excepted}"
 
 
 def test_no_development_round_labels_or_dated_history():

@@ -172,107 +172,6 @@ def _ih_remove(hk, hn, hpos, sizebox, node):
         _ih_fix(hk, hn, hpos, last, p)
 
 
-@njit(cache=True, inline="always")
-def _settle_source(u, du, n, m, nS, cB, indptr, indices, cost, dA, piS, piT, dT, finT, predT,
-                   predC, touched, nt, hk, hv, size, bk):
-    """Dijkstra settles source node u at distance du: relax A_u's candidate arcs and its
-    diagonal arc, or (u = DS) start the lazy stream of DS -> B_j and relax DS -> DT.
-    Returns (heap size, touched count)."""
-    if u < n:
-        pu = piS[u]
-        for e in range(indptr[u], indptr[u + 1]):
-            j = indices[e]
-            if finT[j]:
-                continue
-            rc = cost[e] + pu - piT[j]
-            rc = rc if rc > 0.0 else 0.0  # round-off below 0
-            nd = du + rc
-            if nd < dT[j]:
-                if dT[j] == INF:
-                    touched[nt] = nS + j
-                    nt += 1
-                dT[j] = nd
-                predT[j] = u
-                predC[j] = cost[e]
-                size = _hpush(hk, hv, size, nd, nS + j)
-        if not finT[m]:
-            rc = dA[u] + pu - piT[m]
-            rc = rc if rc > 0.0 else 0.0  # round-off below 0
-            nd = du + rc
-            if nd < dT[m]:
-                if dT[m] == INF:
-                    touched[nt] = nS + m
-                    nt += 1
-                dT[m] = nd
-                predT[m] = u
-                predC[m] = dA[u]
-                size = _hpush(hk, hv, size, nd, nS + m)
-    else:  # DS: start the lazy stream over its m arcs
-        pu = piS[n]
-        if m > 0:
-            rc = bk[0] + du + pu
-            nd = rc if rc > du else du
-            size = _hpush(hk, hv, size, nd, cB)
-        if not finT[m]:
-            rc = pu - piT[m]
-            rc = rc if rc > 0.0 else 0.0  # round-off below 0
-            nd = du + rc
-            if nd < dT[m]:
-                if dT[m] == INF:
-                    touched[nt] = nS + m
-                    nt += 1
-                dT[m] = nd
-                predT[m] = n
-                predC[m] = 0.0
-                size = _hpush(hk, hv, size, nd, nS + m)
-    return size, nt
-
-
-@njit(cache=True, inline="always")
-def _settle_sink(v, dv, n, m, cA, mateB, costB, piS, piT, f, defT, dS, finS, predS, touched,
-                 nt, hk, hv, size, ak, asize):
-    """Dijkstra settles sink node v at distance dv: a free B_v (or DT with demand left) ends
-    the search; else relax the backward arc to B_v's source, or (v = DT) start the lazy
-    stream of DT -> A_i and relax DT -> DS. Returns (heap size, touched count, target),
-    target >= 0 where the search ends."""
-    if v < m:
-        if mateB[v] == -1:
-            return size, nt, v
-        u = mateB[v]
-        if finS[u]:
-            return size, nt, -1
-        rc = -costB[v] + piT[v] - piS[u]
-        rc = rc if rc > 0.0 else 0.0  # round-off below 0
-        nd = dv + rc
-        if nd < dS[u]:
-            if dS[u] == INF:
-                touched[nt] = u
-                nt += 1
-            dS[u] = nd
-            predS[u] = v
-            size = _hpush(hk, hv, size, nd, u)
-        return size, nt, -1
-    if defT > 0:  # DT
-        return size, nt, m
-    pv = piT[m]
-    if asize > 0:
-        rc = ak[0] + dv + pv
-        nd = rc if rc > dv else dv
-        size = _hpush(hk, hv, size, nd, cA)
-    if f > 0 and not finS[n]:
-        rc = pv - piS[n]
-        rc = rc if rc > 0.0 else 0.0  # round-off below 0
-        nd = dv + rc
-        if nd < dS[n]:
-            if dS[n] == INF:
-                touched[nt] = n
-                nt += 1
-            dS[n] = nd
-            predS[n] = m
-            size = _hpush(hk, hv, size, nd, n)
-    return size, nt, -1
-
-
 @njit(cache=True, nogil=True)
 def _shortest_path(s, n, m, nS, indptr, indices, cost, dA, dB, mateA, mateB, costB, piS, piT,
                    f, defT, dS, dT, finS, finT, predS, predT, predC, touched, hk, hv,
@@ -330,19 +229,99 @@ def _shortest_path(s, n, m, nS, indptr, indices, cost, dA, dB, mateA, mateB, cos
             if finS[u] or key > dS[u]:
                 continue
             finS[u] = True
-            size, nt = _settle_source(u, key, n, m, nS, cB, indptr, indices, cost, dA, piS, piT,
-                                      dT, finT, predT, predC, touched, nt, hk, hv, size, bk)
+            du = key
+            if u < n:
+                pu = piS[u]
+                for e in range(indptr[u], indptr[u + 1]):
+                    j = indices[e]
+                    if finT[j]:
+                        continue
+                    rc = cost[e] + pu - piT[j]
+                    rc = rc if rc > 0.0 else 0.0  # round-off below 0
+                    nd = du + rc
+                    if nd < dT[j]:
+                        if dT[j] == INF:
+                            touched[nt] = nS + j
+                            nt += 1
+                        dT[j] = nd
+                        predT[j] = u
+                        predC[j] = cost[e]
+                        size = _hpush(hk, hv, size, nd, nS + j)
+                if not finT[m]:
+                    rc = dA[u] + pu - piT[m]
+                    rc = rc if rc > 0.0 else 0.0  # round-off below 0
+                    nd = du + rc
+                    if nd < dT[m]:
+                        if dT[m] == INF:
+                            touched[nt] = nS + m
+                            nt += 1
+                        dT[m] = nd
+                        predT[m] = u
+                        predC[m] = dA[u]
+                        size = _hpush(hk, hv, size, nd, nS + m)
+            else:  # DS: start the lazy stream over its m arcs
+                pu = piS[n]
+                if m > 0:
+                    rc = bk[0] + du + pu
+                    nd = rc if rc > du else du
+                    size = _hpush(hk, hv, size, nd, cB)
+                if not finT[m]:
+                    rc = pu - piT[m]
+                    rc = rc if rc > 0.0 else 0.0  # round-off below 0
+                    nd = du + rc
+                    if nd < dT[m]:
+                        if dT[m] == INF:
+                            touched[nt] = nS + m
+                            nt += 1
+                        dT[m] = nd
+                        predT[m] = n
+                        predC[m] = 0.0
+                        size = _hpush(hk, hv, size, nd, nS + m)
         else:
             v = code - nS
             if finT[v] or key > dT[v]:
                 continue
             finT[v] = True
-            size, nt, target = _settle_sink(v, key, n, m, cA, mateB, costB, piS, piT, f, defT,
-                                            dS, finS, predS, touched, nt, hk, hv, size, ak,
-                                            asize)
-            if target >= 0:
-                D = key
-                break
+            dv = key
+            if v < m:
+                if mateB[v] == -1:
+                    target = v
+                    D = dv
+                    break
+                u = mateB[v]
+                if finS[u]:
+                    continue
+                rc = -costB[v] + piT[v] - piS[u]
+                rc = rc if rc > 0.0 else 0.0  # round-off below 0
+                nd = dv + rc
+                if nd < dS[u]:
+                    if dS[u] == INF:
+                        touched[nt] = u
+                        nt += 1
+                    dS[u] = nd
+                    predS[u] = v
+                    size = _hpush(hk, hv, size, nd, u)
+            else:  # DT
+                if defT > 0:
+                    target = m
+                    D = dv
+                    break
+                pv = piT[m]
+                if asize > 0:
+                    rc = ak[0] + dv + pv
+                    nd = rc if rc > dv else dv
+                    size = _hpush(hk, hv, size, nd, cA)
+                if f > 0 and not finS[n]:
+                    rc = pv - piS[n]
+                    rc = rc if rc > 0.0 else 0.0  # round-off below 0
+                    nd = dv + rc
+                    if nd < dS[n]:
+                        if dS[n] == INF:
+                            touched[nt] = n
+                            nt += 1
+                        dS[n] = nd
+                        predS[n] = m
+                        size = _hpush(hk, hv, size, nd, n)
     return target, D, nt
 
 

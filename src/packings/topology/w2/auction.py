@@ -68,7 +68,8 @@ class AuctionRun:
     """Exact W2 of one pair by the forward-reverse auction with column generation, in two
     steps so that the strategy can act on the locality check between them.
 
-    `to_check()` solves on the candidate graph until the check and returns its verdict:
+    `to_check()` builds the auction graph (so that in a race the auction's own thread
+    builds it) and solves on it until the check, and returns its verdict:
     True (not local), False (local) or None (it finished first: there is no check when the
     graph cannot be widened).  `finish()` solves to the exact value: if not local, the graph
     is first widened to ``widen`` x k neighbours (both ways) plus the violating arcs and
@@ -87,8 +88,8 @@ class AuctionRun:
         self.state = (self.dB.copy(), np.full(n, -1, np.int64), np.full(m, -1, np.int64),
                       np.zeros(n))
         self.budget = t.auction_bids * (n + m)
-        self.graph = AuctionGraph(a, b, rows, cols, t.graph_pad)
-        self.top = max(self.graph.max_cost(), float(self.dA.max()), float(self.dB.max()))
+        self.arcs = (rows, cols)
+        self.graph = self.top = None  # built by to_check: on the auction's thread in a race
         self.k = t.k
         self.stop = np.zeros(1, np.int8)
         self.verdict = self._far = None
@@ -103,6 +104,8 @@ class AuctionRun:
 
     def to_check(self) -> bool | None:
         t, n, m = self.t, self.a.shape[0], self.b.shape[0]
+        self.graph = AuctionGraph(self.a, self.b, *self.arcs, t.graph_pad)
+        self.top = max(self.graph.max_cost(), float(self.dA.max()), float(self.dB.max()))
         can_widen = t.widen > 1 and self.k < max(n, m)
         self.bids, self.eps, _, paused = self._auction(
             t.auction_eps0 * self.top, self.budget, t.decide * self.top if can_widen else 0.0,
