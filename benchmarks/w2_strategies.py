@@ -40,11 +40,12 @@ VARIANTS = {
 }
 
 
-def window_pairs(results: Path, seed: str | None, smallest: int = TUNING.small):
-    """The zoom windows' pairs of more than `smallest` points in all: (mu, a, b)."""
+def window_pairs(results: Path, seed: str | None, smallest: int = TUNING.small, every: int = 1):
+    """The zoom windows' pairs of more than `smallest` points in all, of every `every`-th pair
+    of frames: (mu, a, b)."""
     from zoom_pairs import zoom_window_pairs
 
-    return [(mu, a, b) for mu, a, b in zoom_window_pairs(results, seed)
+    return [(mu, a, b) for mu, a, b in zoom_window_pairs(results, seed, every)
             if len(a) + len(b) > smallest]
 
 
@@ -84,14 +85,14 @@ def main() -> None:
     ap.add_argument("--seed", default=None)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--bench-sizes", type=int, nargs="*", default=[5000, 20000])
-    ap.add_argument("--every", type=int, default=1, help="every K-th window pair only")
+    ap.add_argument("--every", type=int, default=1, help="every K-th pair of frames only")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=V1,V2",
                     help="time the tuning constant NAME at each value instead of the strategies")
     args = ap.parse_args()
     numba.set_num_threads(args.threads)
     variants = sweep(args.set) if args.set else VARIANTS
     smallest = 0 if any(s.split("=")[0] == "small" for s in args.set) else TUNING.small
-    windows = list(window_pairs(args.results, args.seed, smallest))[::args.every]
+    windows = window_pairs(args.results, args.seed, smallest, args.every)
     bench = list(bench_pairs(args.bench_sizes))
     for change in variants.values():  # compile every path, warm the caches
         timed(windows[:20] + bench[:3], replace(TUNING, **change))
