@@ -3,7 +3,7 @@ preset's zoom windows (every mu, the base zoom rate) and of bench_topology's pai
 solver as it is and with one strategy switched off at a time (`packings.topology.w2.Tuning`).
 
     python benchmarks/w2_strategies.py results/default [--seed 2024] [--threads 1]
-        [--bench-sizes 5000 20000] [--every K] [--set NAME=V1,V2 ...]
+        [--bench-sizes 5000 20000] [--every K] [--rounds R] [--set NAME=V1,V2 ...]
 
 Every variant is exact (the values are checked against the solver as it is, 1e-9); only the
 time differs. Prints one row per variant: total seconds over the windows and over the benchmark
@@ -36,7 +36,6 @@ VARIANTS = {
     "no locality check (SSP under budget, then auction)": {"race_nodes": 10**12},
     "no widening": {"widen": 1},
     "no column generation inside the warm auction": {"cg_every": 1e300},
-    "no auction rebid of SSP's freed rows": {"rebid_bids_per_node": 0, "rebid_bids_per_arc": 0},
 }
 
 
@@ -86,6 +85,7 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--bench-sizes", type=int, nargs="*", default=[5000, 20000])
     ap.add_argument("--every", type=int, default=1, help="every K-th pair of frames only")
+    ap.add_argument("--rounds", type=int, default=1, help="rounds of all variants in turn")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=V1,V2",
                     help="time the tuning constant NAME at each value instead of the strategies")
     args = ap.parse_args()
@@ -100,18 +100,24 @@ def main() -> None:
     timed(windows, TUNING)
     timed(bench, TUNING)
     print(f"# {len(windows)} window pairs (sparse solvers), {len(bench)} benchmark pairs, "
-          f"{args.threads} thread(s)")
-    base = {}
-    for name, change in variants.items():
-        t = replace(TUNING, **change)
-        tw, vw = timed(windows, t)
-        tb, vb = timed(bench, t)
-        if not base:
-            base = {"w": (tw, vw), "b": (tb, vb)}
-        ok = all(math.isclose(x, y, rel_tol=1e-9) for x, y in zip(vw + vb,
-                 base["w"][1] + base["b"][1], strict=True))
-        print(f"{name:52} windows {tw:7.2f} s ({tw / base['w'][0] - 1:+6.1%})  "
-              f"benchmark {tb:7.2f} s ({tb / max(base['b'][0], 1e-300) - 1:+6.1%})  "
+          f"{args.threads} thread(s), {args.rounds} round(s) of all variants in turn, "
+          "best of the rounds", flush=True)
+    best, values = {}, {}
+    for _ in range(args.rounds):  # interleaved: the VM's drift spreads over every variant
+        for name, change in variants.items():
+            t = replace(TUNING, **change)
+            tw, vw = timed(windows, t)
+            tb, vb = timed(bench, t)
+            old = best.get(name, (math.inf, math.inf))
+            best[name] = (min(old[0], tw), min(old[1], tb))
+            values[name] = vw + vb
+    base, ref = best["as is"], values["as is"]
+    for name in variants:
+        tw, tb = best[name]
+        ok = all(math.isclose(x, y, rel_tol=1e-9) for x, y in zip(values[name], ref,
+                 strict=True))
+        print(f"{name:52} windows {tw:7.2f} s ({tw / base[0] - 1:+6.1%})  "
+              f"benchmark {tb:7.2f} s ({tb / max(base[1], 1e-300) - 1:+6.1%})  "
               f"{'values equal' if ok else 'VALUES DIFFER'}", flush=True)
 
 

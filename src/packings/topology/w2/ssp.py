@@ -50,7 +50,7 @@ def solve_ssp(a, b, rows, cols, info: W2Info, t: Tuning, budget: bool, tree=None
     re-routes them).  With ``budget`` the first round runs under the work budget of a local
     matching (`work_budget`).  ``stop``: a one-element flag another thread sets to stop it.
     Returns (value or None, whether the budget ran out)."""
-    from ._ssp import auction_rebid, solve_sparse_transport
+    from ._ssp import solve_sparse_transport
 
     n, m = a.shape[0], b.shape[0]
     tree = build_tree(b) if tree is None else tree
@@ -64,11 +64,6 @@ def solve_ssp(a, b, rows, cols, info: W2Info, t: Tuning, budget: bool, tree=None
         cols = indices
         if rnd > 1:
             _free_violated_rows(n, m, rows, cols, cost, state)
-            # the freed rows re-bid at a small eps from the current prices (a forward
-            # auction on the graph): their augmenting paths then stay short
-            auction_rebid(n, m, indptr, indices, cost, dA, dB, state,
-                          t.rebid_eps * float(np.mean(cost)),
-                          t.rebid_bids_per_node * (n + m) + t.rebid_bids_per_arc * indices.size)
         n_aug, f, _ = solve_sparse_transport(n, m, indptr, indices, cost, dA, dB, state,
                                              rnd > 1, limit if rnd == 1 else -1, stop)
         state[5][0] = f

@@ -24,9 +24,6 @@ class Tuning:
     max_rounds: int = 60  # certificate rounds (column generation) before giving up
     # --- successive shortest paths (local matchings) ------------------------------------------
     ssp_budget: float = 40.0  # SSP work budget of a local matching, touched nodes per node
-    rebid_eps: float = 0.003  # eps (x the mean candidate cost) at which freed rows rebid
-    rebid_bids_per_node: int = 100  # ... and its bid budget: this per node
-    rebid_bids_per_arc: int = 10  # ... plus this per candidate arc
     # --- forward-reverse auction (non-local matchings) ----------------------------------------
     auction_eps0: float = 0.25  # first eps, times the largest arc cost
     auction_theta: float = 8.0  # eps falls by this factor per phase
