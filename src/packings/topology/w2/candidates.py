@@ -46,11 +46,7 @@ def near_lists(a, b, k, trees):
 
 def candidates(a, b, k, trees=None):
     """Union of k-nearest-neighbour pairs A->B and B->A (see `near_lists`): (rows, cols)."""
-    n, m = a.shape[0], b.shape[0]
-    if k >= max(n, m):
-        return complete_graph(n, m)
-    trees = trees if trees is not None else (build_tree(a), build_tree(b))
-    return list_arcs(*near_lists(a, b, k, trees))
+    return Candidates(a, b, k, -1, trees).arcs()
 
 
 def complete_graph(n, m):
@@ -73,10 +69,13 @@ class Candidates:
     the k2 <= k nearest of those lists, without a second query (SSP's first attempt takes
     fewer than the auction, `strategy.local_or_not`)."""
 
-    def __init__(self, a, b, k, line_ranks, trees):
+    def __init__(self, a, b, k, line_ranks, trees=None):
         n, m = a.shape[0], b.shape[0]
         self.k = k
-        self.lists = None if k >= max(n, m) else near_lists(a, b, k, trees)
+        self.lists = None
+        if k < max(n, m):  # else the complete graph
+            trees = trees if trees is not None else (build_tree(a), build_tree(b))
+            self.lists = near_lists(a, b, k, trees)
         self.n, self.m = n, m
         self.line = line_arcs(a, b, line_ranks) if line_ranks >= 0 else None
 
