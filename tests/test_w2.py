@@ -408,6 +408,29 @@ def test_auction_kernel_warm_pause_and_resume_is_bit_identical():
         assert np.array_equal(x, y)
 
 
+def test_csr_sorts_and_deduplicates_short_and_long_rows():
+    """CSR rows are the sorted distinct columns of the row's arcs, whichever sort a row takes
+    (in place for short rows, np.sort above SORT_IN_PLACE arcs), with the arcs' costs."""
+    from packings.topology.w2._graph import SORT_IN_PLACE
+
+    rng = np.random.default_rng(21)
+    n, m = 5, 400
+    a, b = random_diagram(rng, n), random_diagram(rng, m)
+    sizes = [0, 1, SORT_IN_PLACE, SORT_IN_PLACE + 1, 3 * SORT_IN_PLACE]  # with duplicates
+    rows = np.repeat(np.arange(n), sizes).astype(np.int64)
+    cols = rng.integers(0, m // 2, rows.size).astype(np.int64)
+    order = rng.permutation(rows.size)
+    indptr, indices, cost, arc_row = _csr(n, m, rows[order], cols[order], a, b)
+    for i in range(n):
+        want = np.unique(cols[rows == i])
+        got = indices[indptr[i]:indptr[i + 1]]
+        assert np.array_equal(got, want)
+        assert np.array_equal(arc_row[indptr[i]:indptr[i + 1]], np.full(want.size, i))
+        assert np.array_equal(cost[indptr[i]:indptr[i + 1]],
+                              ((a[i] - b[want]) ** 2).sum(axis=1))
+    assert np.unique(cols[rows == 3]).size < SORT_IN_PLACE + 1  # duplicates were dropped
+
+
 def test_auction_costs_from_points_equal_the_stored_costs():
     """The auction's graph holds no costs: the kernels' cost of an arc is bit for bit the
     cost SSP stores for it, so both solvers and the certificate see one problem."""
