@@ -7,7 +7,6 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-
 SORT_IN_PLACE = 128  # rows up to this many arcs: insertion sort in place, no allocation
 
 
